@@ -1,0 +1,70 @@
+"""The table of standard layer names, their units and meaning.
+
+Stages read and write layers by these names; a recipe may rename a stage's layers
+(``writes = "moisture"``), in which case any snake_case name is allowed.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+__all__ = ["LAYERS", "LayerSpec", "check_layer_name"]
+
+
+@dataclass(frozen=True, slots=True)
+class LayerSpec:
+    """Description of a standard layer.
+
+    Parameters
+    ----------
+    name : str
+        snake_case layer name.
+    units : str
+        Physical units (``"m"``, ``"m2"``, ``"1"`` for dimensionless).
+    doc : str
+        One line saying what the layer holds.
+    """
+
+    name: str
+    units: str
+    doc: str
+
+
+_SPECS = [
+    LayerSpec("elevation", "m", "Terrain surface height above datum."),
+    LayerSpec("bedrock", "m", "Height of the bedrock surface under any sediment."),
+    LayerSpec("water_depth", "m", "Depth of standing or flowing water above the surface."),
+    LayerSpec("sediment", "m", "Thickness of loose sediment."),
+    LayerSpec("hardness", "1", "Relative resistance to erosion, 0 (soft) to 1 (hard)."),
+    LayerSpec("flow_direction", "1", "D8 receiver code of each cell."),
+    LayerSpec("flow_accumulation", "m2", "Upstream drainage area of each cell."),
+    LayerSpec("river_mask", "1", "1 where a river runs, 0 elsewhere."),
+    LayerSpec("river_width", "m", "Width of the river channel through a cell."),
+    LayerSpec("stream_order", "1", "Strahler order of the channel through a cell."),
+    LayerSpec("lake_mask", "1", "1 where a lake lies, 0 elsewhere."),
+    LayerSpec("basin", "1", "Drainage basin label."),
+    LayerSpec("moisture", "1", "Relative moisture, 0 (dry) to 1 (wet)."),
+    LayerSpec("temperature", "degC", "Mean annual temperature."),
+    LayerSpec("biome", "1", "Biome class code."),
+    LayerSpec("mask", "1", "Generic weight mask, usually 0 to 1."),
+    LayerSpec("detail", "m", "Secondary height field to be combined with elevation."),
+]
+
+LAYERS: dict[str, LayerSpec] = {spec.name: spec for spec in _SPECS}
+"""Standard layers by name."""
+
+_NAME = re.compile(r"^[a-z][a-z0-9_]*$")
+
+
+def check_layer_name(name: str) -> str:
+    """Return ``name`` if it is a valid snake_case layer name, else raise ``ValueError``.
+
+    Examples
+    --------
+    >>> check_layer_name("river_mask")
+    'river_mask'
+    """
+    if not isinstance(name, str) or not _NAME.match(name):
+        raise ValueError(f"layer name {name!r} is not snake_case (allowed: [a-z][a-z0-9_]*)")
+    return name

@@ -1,0 +1,1 @@
+"""io stages (being written)."""

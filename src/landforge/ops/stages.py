@@ -1,0 +1,1 @@
+"""ops stages (being written)."""
