@@ -19,8 +19,6 @@ from landforge.core import (
     register_stage,
     stage_ids,
 )
-from landforge.recipe import Recipe, dump_recipe, load_preset, load_recipe, run
-
 __version__ = "0.1.0"
 
 __all__ = [
@@ -39,3 +37,15 @@ __all__ = [
     "run",
     "stage_ids",
 ]
+
+
+_RECIPE_NAMES = {"Recipe", "dump_recipe", "load_preset", "load_recipe", "run"}
+
+
+def __getattr__(name: str) -> object:
+    # The recipe layer imports every registered stage; load it only when asked for.
+    if name in _RECIPE_NAMES:
+        import landforge.recipe as recipe
+
+        return getattr(recipe, name)
+    raise AttributeError(f"module 'landforge' has no attribute {name!r}")
