@@ -78,8 +78,9 @@ def _load() -> None:
             ep.load()
             seen.add(ep.value)
         except Exception as exc:  # a broken plugin must not break landforge
-            warnings.warn(f"landforge: could not load stage plugin {ep.name!r}: {exc}",
-                          stacklevel=2)
+            warnings.warn(
+                f"landforge: could not load stage plugin {ep.name!r}: {exc}", stacklevel=2
+            )
     for mod in _BUILTIN_MODULES:
         if mod not in seen:
             importlib.import_module(mod)

@@ -25,7 +25,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
 
 from landforge.core.errors import ParameterError
 from landforge.core.rng import step_rng
-from landforge.core.terrain import RasterDomain, Terrain
+from landforge.core.terrain import Terrain
 
 __all__ = [
     "Context",
@@ -106,10 +106,16 @@ class Param:
 
     def bounds_text(self) -> str:
         """Human-readable allowed range, e.g. ``'1 <= x <= 16'``; empty if unbounded."""
-        lo = f"{_num(self.ge)} <= " if self.ge is not None else (
-            f"{_num(self.gt)} < " if self.gt is not None else "")
-        hi = f" <= {_num(self.le)}" if self.le is not None else (
-            f" < {_num(self.lt)}" if self.lt is not None else "")
+        lo = (
+            f"{_num(self.ge)} <= "
+            if self.ge is not None
+            else (f"{_num(self.gt)} < " if self.gt is not None else "")
+        )
+        hi = (
+            f" <= {_num(self.le)}"
+            if self.le is not None
+            else (f" < {_num(self.lt)}" if self.lt is not None else "")
+        )
         return f"{lo}x{hi}" if (lo or hi) else ""
 
 
@@ -281,7 +287,20 @@ class Stage:
         except ValidationError as exc:
             raise format_validation_error(cls, exc, params, step) from None
         values = {name: getattr(validated, name) for name in model.model_fields}
-        return cls(**values)
+        stage = cls(**values)
+        try:
+            stage.check()
+        except ParameterError as exc:
+            if step is None:
+                raise
+            raise ParameterError(exc.detail, step=step, key=exc.key) from None
+        return stage
+
+    def check(self) -> None:
+        """Raise :class:`ParameterError` for parameter combinations that per-field bounds
+        cannot express (e.g. ``min >= max``). Called by :meth:`from_params`; no-op by default.
+        """
+        return None
 
     def to_params(self) -> dict[str, Any]:
         """Parameter values as plain TOML/JSON types."""
@@ -334,8 +353,11 @@ def _field_for(p: ParamInfo) -> tuple[Any, Any]:
         # bounds apply to each item
         args = get_args(ann)
         item = args[0]
-        item_ann = Annotated[item, Field(strict=True, **bounds)] if bounds else Annotated[
-            item, Field(strict=True)]
+        item_ann = (
+            Annotated[item, Field(strict=True, **bounds)]
+            if bounds
+            else Annotated[item, Field(strict=True)]
+        )
         if len(args) == 2 and args[1] is Ellipsis:
             ann = tuple[item_ann, ...]  # type: ignore[valid-type]
         else:
@@ -348,7 +370,9 @@ def _field_for(p: ParamInfo) -> tuple[Any, Any]:
 @cache
 def _model_of(cls: type[Stage]) -> type[BaseModel]:
     fields = {p.name: _field_for(p) for p in _params_of(cls)}
-    name = "".join(part.capitalize() for part in (cls.id or cls.__name__).replace(".", "_").split("_"))
+    name = "".join(
+        part.capitalize() for part in (cls.id or cls.__name__).replace(".", "_").split("_")
+    )
     return create_model(  # type: ignore[call-overload,no-any-return]
         name or cls.__name__, __config__=ConfigDict(extra="forbid"), **fields
     )
@@ -375,5 +399,6 @@ def format_validation_error(
     info = infos.get(key)
     allowed = info.allowed_text() if info is not None else err.get("msg", "")
     unit = f" {info.param.unit}" if info is not None and info.param.unit else ""
-    return ParameterError(f"value {value!r} is not allowed; expected {allowed}{unit}", step=step,
-                          key=key)
+    return ParameterError(
+        f"value {value!r} is not allowed; expected {allowed}{unit}", step=step, key=key
+    )
