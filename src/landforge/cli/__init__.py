@@ -1,0 +1,1 @@
+"""The ``landforge`` command line: one module per command, registered on one group."""
