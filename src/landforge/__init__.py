@@ -19,6 +19,7 @@ from landforge.core import (
     register_stage,
     stage_ids,
 )
+
 __version__ = "0.1.0"
 
 __all__ = [

@@ -51,6 +51,7 @@ __all__ = [
     "export",
     "hillshade",
     "hypsometric_colours",
+    "preview_sea_level",
     "read_heightmap",
     "read_info",
     "read_npz",
@@ -1262,10 +1263,27 @@ def _export_npz(path: Path, terrain: Terrain, layer: str, recipe_text: str | Non
     write_npz(path, terrain, recipe_text=recipe_text)
 
 
-def _export_preview(path: Path, terrain: Terrain, layer: str, recipe_text: str | None) -> None:
+def preview_sea_level(terrain: Terrain, layer: str = "elevation") -> float | None:
+    """The sea level a preview paints water below.
+
+    ``terrain.attrs["sea_level"]`` (metres) when it is a number; otherwise 0 m, the
+    height datum, when the layer reaches below it; otherwise None (no water).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = Terrain.empty((1, 2)).with_layers(elevation=np.array([[-5, 10]], np.float32))
+    >>> preview_sea_level(t)
+    0.0
+    """
     sea = terrain.attrs.get("sea_level")
-    sea_level = float(sea) if isinstance(sea, int | float) and not isinstance(sea, bool) else None
-    write_preview(path, terrain, sea_level=sea_level, layer=layer)
+    if isinstance(sea, int | float) and not isinstance(sea, bool):
+        return float(sea)
+    return 0.0 if float(np.min(terrain[layer])) < 0.0 else None
+
+
+def _export_preview(path: Path, terrain: Terrain, layer: str, recipe_text: str | None) -> None:
+    write_preview(path, terrain, sea_level=preview_sea_level(terrain, layer), layer=layer)
 
 
 FORMATS: dict[str, ExportFormat] = {
@@ -1316,8 +1334,8 @@ def export(
     File names: ``png16`` -> ``{basename}.png``, ``r16`` -> ``{basename}.r16``,
     ``tiff`` -> ``{basename}.tif``, ``npz`` -> ``terrain.npz``, ``preview`` ->
     ``preview.png``. The folder is created if needed. All format names are
-    checked before anything is written. The preview uses ``terrain.attrs
-    ["sea_level"]`` (metres) when it is a number.
+    checked before anything is written. The preview paints water below
+    :func:`preview_sea_level`.
 
     Parameters
     ----------
