@@ -1,0 +1,119 @@
+"""Contract tests run over every registered stage.
+
+Each stage must construct from its defaults, round-trip its parameters through
+TOML and JSON Schema, run on a 64x64 domain, write exactly its declared layers as
+float32, never mutate its input, be deterministic for a fixed seed, and (for
+coordinate-based generators) give the same values on a window of a larger domain
+as on that window generated alone.
+"""
+
+from __future__ import annotations
+
+import jsonschema
+import numpy as np
+import pytest
+
+from landforge.core import Context, RasterDomain, Terrain, all_stages
+from landforge.recipe import Recipe, Step, dump_recipe, loads_recipe
+
+STAGES = all_stages()
+SHAPE = (64, 64)
+CELL = 25.0
+
+
+def _needs(stage_id: str, tmp_path) -> dict:
+    """Parameters a stage cannot run without (an input file)."""
+    if stage_id == "input.heightmap":
+        path = tmp_path / "dem.npy"
+        yy, xx = np.mgrid[0:40, 0:50]
+        np.save(path, (np.sin(xx / 7.0) * np.cos(yy / 5.0) * 100 + 200).astype(np.float32))
+        return {"path": str(path)}
+    return {}
+
+
+def _inputs(stage, domain: RasterDomain) -> Terrain:
+    """A terrain holding every layer the stage reads, with plausible values."""
+    rng = np.random.default_rng(0)
+    yy, xx = np.mgrid[0 : domain.rows, 0 : domain.cols]
+    layers = {}
+    for use in stage.layer_uses():
+        if use.reads:
+            base = np.sin(xx / 9.0) + np.cos(yy / 13.0) + 0.1 * rng.standard_normal(domain.shape)
+            if use.name in ("mask", "moisture", "hardness") or use.name.endswith("_mask"):
+                arr = (base - base.min()) / (base.max() - base.min())
+            else:
+                arr = 300.0 + 200.0 * base
+            layers[use.name] = arr.astype(np.float32)
+    return Terrain(domain, layers)
+
+
+@pytest.fixture(params=sorted(STAGES), ids=sorted(STAGES))
+def stage_case(request, tmp_path):
+    cls = STAGES[request.param]
+    return cls, cls.from_params(_needs(request.param, tmp_path))
+
+
+def test_constructs_from_defaults(stage_case):
+    cls, _ = stage_case
+    stage = cls()
+    assert cls.from_params({}) == stage
+    assert cls.doc_line(), f"{cls.id} needs a docstring"
+    for p in cls.params():
+        assert p.param.doc, f"{cls.id}.{p.name} needs a doc line"
+
+
+def test_params_round_trip_toml_and_json_schema(stage_case):
+    cls, stage = stage_case
+    params = stage.to_params()
+    recipe = Recipe(seed=1, steps=(Step("s", cls.id, params),))
+    back = loads_recipe(dump_recipe(recipe))
+    assert back == recipe
+    assert cls.from_params(back.steps[0].params) == stage
+    jsonschema.validate(params, cls.json_schema())
+    # every parameter appears in the schema with its description
+    props = cls.json_schema()["properties"]
+    assert set(props) == {p.name for p in cls.params()}
+
+
+def test_runs_and_writes_exactly_declared_layers(stage_case):
+    cls, stage = stage_case
+    domain = RasterDomain(SHAPE, CELL)
+    terrain = _inputs(stage, domain)
+    before = {k: v.copy() for k, v in terrain.layers.items()}
+    out = stage.apply(terrain, Context.for_step(7, "s"))
+    declared = set(stage.writes())
+    assert declared, f"{cls.id} declares no written layer"
+    for name in declared:
+        assert name in out, f"{cls.id} did not write '{name}'"
+        arr = out[name]
+        assert arr.dtype == np.float32 and arr.shape == SHAPE
+        assert np.isfinite(arr).all(), f"{cls.id} wrote non-finite values to '{name}'"
+    for name, arr in out.layers.items():
+        if name not in declared:
+            assert name in terrain.layers and arr is terrain.layers[name], (
+                f"{cls.id} changed undeclared layer '{name}'"
+            )
+    for name, arr in terrain.layers.items():  # the input is untouched
+        np.testing.assert_array_equal(arr, before[name])
+
+
+def test_is_deterministic(stage_case):
+    cls, stage = stage_case
+    domain = RasterDomain(SHAPE, CELL)
+    terrain = _inputs(stage, domain)
+    a = stage.apply(terrain, Context.for_step(11, "s"))
+    b = stage.apply(terrain, Context.for_step(11, "s"))
+    for name in stage.writes():
+        assert np.array_equal(a[name], b[name]), f"{cls.id} is not deterministic"
+
+
+def test_window_equals_window_generated_alone(stage_case):
+    cls, stage = stage_case
+    if not cls.coordinate_based:
+        pytest.skip("not a coordinate-based generator")
+    big = RasterDomain((96, 128), CELL, (-1000.0, 500.0))
+    win = big.window(17, 33, 40, 50)
+    a = stage.apply(_inputs(stage, big), Context.for_step(5, "s"))
+    b = stage.apply(_inputs(stage, win), Context.for_step(5, "s"))
+    for name in stage.writes():
+        np.testing.assert_array_equal(a[name][17:57, 33:83], b[name])
