@@ -15,9 +15,11 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import time
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
 
 import numba
 import numpy as np
@@ -27,6 +29,10 @@ from landforge.noise import fbm
 OCTAVES = 8
 CELL = 10.0
 WAVELENGTH = 2000.0
+
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from pipeline import end_to_end  # noqa: E402  (the sibling benchmark script)
 
 
 def best_time(fn: Callable[[], object], repeat: int, warm: bool = True) -> float:
@@ -167,6 +173,13 @@ def main() -> None:
         print("note:", note)
     if threads == 1:
         print("note: pyfastnoiselite ran single-threaded (no speed-up from threads)")
+    print()
+    first, warm = end_to_end(args.repeat)
+    print(
+        "default preset 1025² end to end (`landforge generate`, process start to files "
+        f"written): first run {first:.2f} s, warm best {warm:.2f} s (target < 3 s: "
+        f"{'met' if warm < 3.0 else 'MISSED'})"
+    )
 
 
 if __name__ == "__main__":

@@ -277,7 +277,7 @@ def write_png16(
 
     image = Image.frombytes("I;16", (arr.shape[1], arr.shape[0]), q.astype("<u2").tobytes())
     with atomic_open(path) as fh:
-        image.save(fh, format="PNG", pnginfo=info, compress_level=6)
+        image.save(fh, format="PNG", pnginfo=info, compress_level=3)
     return Path(path)
 
 
@@ -633,12 +633,14 @@ def read_tiff(path: PathLike) -> tuple[NDArray[np.float32], dict[str, Any]]:
 
 
 def write_npz(path: PathLike, terrain: Terrain, *, recipe_text: str | None = None) -> Path:
-    """Write every layer of a terrain, its recipe and metadata to a compressed ``.npz``.
+    """Write every layer of a terrain, its recipe and metadata to an ``.npz`` bundle.
 
     Each layer is stored as a float32 array under its name, ``__recipe__`` as a
     0-d unicode array (the TOML text, empty if not given) and ``__meta__`` as a
     0-d unicode array of JSON: ``shape``, ``cell_size``, ``origin``, ``attrs``,
-    ``history``, ``layers`` (their order) and ``version``. Nothing is pickled.
+    ``history``, ``layers`` (their order) and ``version``. Nothing is pickled. The
+    archive is not zlib-compressed: float32 heights shrink by only about a tenth, and
+    compressing would cost more time than writing the bytes.
 
     Parameters
     ----------
@@ -682,7 +684,7 @@ def write_npz(path: PathLike, terrain: Terrain, *, recipe_text: str | None = Non
     arrays["__recipe__"] = np.array(recipe_text or "", dtype=np.str_)
     arrays["__meta__"] = np.array(_dumps(meta), dtype=np.str_)
     with atomic_open(path) as fh:
-        np.savez_compressed(fh, **arrays)  # type: ignore[arg-type]
+        np.savez(fh, **arrays)  # type: ignore[arg-type]
     return Path(path)
 
 
@@ -1024,7 +1026,7 @@ def write_preview(
     )
     image = Image.fromarray(rgb)  # (rows, cols, 3) uint8 -> mode "RGB"
     with atomic_open(path) as fh:
-        image.save(fh, format="PNG", compress_level=6)
+        image.save(fh, format="PNG", compress_level=3)
     return Path(path)
 
 
