@@ -14,8 +14,7 @@ from PIL import Image, ImageDraw
 
 import landforge
 from landforge.core import Context, RasterDomain, Terrain, all_stages
-from landforge.io import render_preview
-from landforge.io import preview_sea_level, write_preview
+from landforge.io import preview_sea_level, render_preview, write_preview
 from landforge.recipe import list_presets
 
 HERE = Path(__file__).resolve().parent / "images"
