@@ -192,3 +192,21 @@ def test_info_reads_back_exports(tmp_path):
 def test_version():
     r = invoke("--version")
     assert r.exit_code == 0 and "landforge" in r.stdout
+
+
+def test_bare_command_prints_help():
+    r = invoke()
+    assert r.exit_code == 0 and "generate" in r.stdout and "Usage" in r.stdout
+
+
+def test_internal_error_exits_1_with_one_line(tmp_path, monkeypatch):
+    import landforge.cli.generate as gen
+
+    def broken(*args, **kwargs):
+        raise ZeroDivisionError("boom")
+
+    monkeypatch.setattr(gen, "run", broken)
+    r = invoke("generate", "--size", "16", "-o", str(tmp_path / "out"))
+    assert r.exit_code == 1
+    assert r.stderr.strip() == "landforge: error: internal error: ZeroDivisionError: boom"
+    assert listing(tmp_path / "out") == set()

@@ -39,6 +39,9 @@ class LandforgeGroup(click.Group):
             sys.exit(exc.exit_code)
         except click.exceptions.Abort:
             fail("aborted", 130)
+        except click.exceptions.NoArgsIsHelpError as exc:  # bare `landforge`: show the help
+            click.echo(exc.ctx.get_help() if exc.ctx is not None else exc.format_message())
+            sys.exit(0)
         except click.UsageError as exc:
             hint = f" (see `{exc.ctx.command_path} --help`)" if exc.ctx is not None else ""
             fail(exc.format_message() + hint)

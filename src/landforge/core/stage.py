@@ -17,7 +17,6 @@ import typing
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from enum import StrEnum
-from functools import cache
 from typing import Annotated, Any, ClassVar, Literal, get_args, get_origin
 
 import numpy as np
@@ -320,8 +319,17 @@ def _choices(ann: Any) -> tuple[str, ...] | None:
     return None
 
 
-@cache
+_PARAMS: dict[type, tuple[ParamInfo, ...]] = {}
+_MODELS: dict[type, type[BaseModel]] = {}
+
+
 def _params_of(cls: type[Stage]) -> tuple[ParamInfo, ...]:
+    if cls not in _PARAMS:
+        _PARAMS[cls] = _introspect(cls)
+    return _PARAMS[cls]
+
+
+def _introspect(cls: type[Stage]) -> tuple[ParamInfo, ...]:
     if not dataclasses.is_dataclass(cls):
         raise TypeError(f"{cls.__name__} must be a dataclass")
     hints = typing.get_type_hints(cls, include_extras=True)
@@ -367,8 +375,13 @@ def _field_for(p: ParamInfo) -> tuple[Any, Any]:
     return (ann, Field(p.default, description=description, **bounds, **extra))
 
 
-@cache
 def _model_of(cls: type[Stage]) -> type[BaseModel]:
+    if cls not in _MODELS:
+        _MODELS[cls] = _build_model(cls)
+    return _MODELS[cls]
+
+
+def _build_model(cls: type[Stage]) -> type[BaseModel]:
     fields = {p.name: _field_for(p) for p in _params_of(cls)}
     name = "".join(
         part.capitalize() for part in (cls.id or cls.__name__).replace(".", "_").split("_")
