@@ -9,8 +9,9 @@ This module is the ``noise`` entry point of the ``landforge.stages`` group.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Annotated
+from typing import Annotated, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -83,6 +84,16 @@ class _NoiseStage(Stage):
             period, simplex, int(getattr(self, "octaves", 1)), getattr(self, "lacunarity", 2.0)
         )
 
+    kernel: ClassVar[Callable[..., NDArray[np.float32]]]
+    """The coordinate-based kernel; every parameter but amplitude and offset is passed to it."""
+
+    def apply(self, terrain: Terrain, ctx: Context) -> Terrain:
+        """Evaluate :attr:`kernel` on the domain and scale it to metres."""
+        kw = {p.name: getattr(self, p.name) for p in self.params()}
+        del kw["amplitude"], kw["offset"]
+        z = type(self).kernel(**_where(terrain), seed=ctx.kernel_seed(), **kw)
+        return self._write(terrain, z)
+
     def _write(self, terrain: Terrain, z: NDArray[np.float32]) -> Terrain:
         return terrain.with_layers(
             elevation=_scaled(z, self.amplitude, self.offset)  # type: ignore[attr-defined]
@@ -120,14 +131,7 @@ class PerlinNoise(_NoiseStage):
     offset: Offset = 0.0
     period: Period = 0.0
 
-    def apply(self, terrain: Terrain, ctx: Context) -> Terrain:
-        z = g.perlin(
-            **_where(terrain),
-            wavelength=self.wavelength,
-            seed=ctx.kernel_seed(),
-            period=self.period,
-        )
-        return self._write(terrain, z)
+    kernel = staticmethod(g.perlin)
 
 
 @register_stage("noise.simplex")
@@ -155,9 +159,7 @@ class SimplexNoise(_NoiseStage):
     amplitude: Amplitude = 500.0
     offset: Offset = 0.0
 
-    def apply(self, terrain: Terrain, ctx: Context) -> Terrain:
-        z = g.simplex(**_where(terrain), wavelength=self.wavelength, seed=ctx.kernel_seed())
-        return self._write(terrain, z)
+    kernel = staticmethod(g.simplex)
 
 
 @register_stage("noise.value")
@@ -185,14 +187,7 @@ class ValueNoise(_NoiseStage):
     offset: Offset = 0.0
     period: Period = 0.0
 
-    def apply(self, terrain: Terrain, ctx: Context) -> Terrain:
-        z = g.value(
-            **_where(terrain),
-            wavelength=self.wavelength,
-            seed=ctx.kernel_seed(),
-            period=self.period,
-        )
-        return self._write(terrain, z)
+    kernel = staticmethod(g.value)
 
 
 @register_stage("noise.worley")
@@ -233,16 +228,7 @@ class WorleyNoise(_NoiseStage):
         float, Param("How far feature points stray from cell centres.", unit="1", ge=0, le=1)
     ] = 1.0
 
-    def apply(self, terrain: Terrain, ctx: Context) -> Terrain:
-        z = g.worley(
-            **_where(terrain),
-            wavelength=self.wavelength,
-            seed=ctx.kernel_seed(),
-            period=self.period,
-            return_type=self.return_type,
-            jitter=self.jitter,
-        )
-        return self._write(terrain, z)
+    kernel = staticmethod(g.worley)
 
 
 @register_stage("noise.fbm")
@@ -275,18 +261,7 @@ class FbmNoise(_NoiseStage):
     gain: Gain = 0.5
     period: Period = 0.0
 
-    def apply(self, terrain: Terrain, ctx: Context) -> Terrain:
-        z = g.fbm(
-            **_where(terrain),
-            wavelength=self.wavelength,
-            octaves=self.octaves,
-            lacunarity=self.lacunarity,
-            gain=self.gain,
-            basis=self.basis,
-            seed=ctx.kernel_seed(),
-            period=self.period,
-        )
-        return self._write(terrain, z)
+    kernel = staticmethod(g.fbm)
 
 
 @register_stage("noise.billow")
@@ -319,18 +294,7 @@ class BillowNoise(_NoiseStage):
     gain: Gain = 0.5
     period: Period = 0.0
 
-    def apply(self, terrain: Terrain, ctx: Context) -> Terrain:
-        z = g.billow(
-            **_where(terrain),
-            wavelength=self.wavelength,
-            octaves=self.octaves,
-            lacunarity=self.lacunarity,
-            gain=self.gain,
-            basis=self.basis,
-            seed=ctx.kernel_seed(),
-            period=self.period,
-        )
-        return self._write(terrain, z)
+    kernel = staticmethod(g.billow)
 
 
 @register_stage("noise.ridged")
@@ -373,20 +337,7 @@ class RidgedMultifractal(_NoiseStage):
     ] = 2.0
     period: Period = 0.0
 
-    def apply(self, terrain: Terrain, ctx: Context) -> Terrain:
-        z = g.ridged(
-            **_where(terrain),
-            wavelength=self.wavelength,
-            octaves=self.octaves,
-            lacunarity=self.lacunarity,
-            h=self.h,
-            ridge_offset=self.ridge_offset,
-            ridge_gain=self.ridge_gain,
-            basis=self.basis,
-            seed=ctx.kernel_seed(),
-            period=self.period,
-        )
-        return self._write(terrain, z)
+    kernel = staticmethod(g.ridged)
 
 
 @register_stage("noise.hybrid")
@@ -425,19 +376,7 @@ class HybridMultifractal(_NoiseStage):
     ] = 0.7
     period: Period = 0.0
 
-    def apply(self, terrain: Terrain, ctx: Context) -> Terrain:
-        z = g.hybrid(
-            **_where(terrain),
-            wavelength=self.wavelength,
-            octaves=self.octaves,
-            lacunarity=self.lacunarity,
-            h=self.h,
-            hybrid_offset=self.hybrid_offset,
-            basis=self.basis,
-            seed=ctx.kernel_seed(),
-            period=self.period,
-        )
-        return self._write(terrain, z)
+    kernel = staticmethod(g.hybrid)
 
 
 @register_stage("noise.warp")
@@ -478,21 +417,7 @@ class WarpedNoise(_NoiseStage):
     warp_octaves: Annotated[int, Param("Octaves of the warp fields.", ge=1, le=16)] = 4
     period: Period = 0.0
 
-    def apply(self, terrain: Terrain, ctx: Context) -> Terrain:
-        z = g.warp(
-            **_where(terrain),
-            wavelength=self.wavelength,
-            octaves=self.octaves,
-            lacunarity=self.lacunarity,
-            gain=self.gain,
-            basis=self.basis,
-            warp_strength=self.warp_strength,
-            warp_wavelength=self.warp_wavelength,
-            warp_octaves=self.warp_octaves,
-            seed=ctx.kernel_seed(),
-            period=self.period,
-        )
-        return self._write(terrain, z)
+    kernel = staticmethod(g.warp)
 
 
 Roughness = Annotated[
