@@ -28,7 +28,12 @@ _LOADED = False
 _ID = re.compile(r"^[a-z][a-z0-9_]*(\.[a-z][a-z0-9_]*)+$")
 ENTRY_POINT_GROUP = "landforge.stages"
 # Imported when the package is used from a source tree without installed metadata.
-_BUILTIN_MODULES = ("landforge.noise.stages", "landforge.ops.stages", "landforge.io.stages")
+_BUILTIN_MODULES = (
+    "landforge.noise.stages",
+    "landforge.ops.stages",
+    "landforge.io.stages",
+    "landforge.hydrology.stages",
+)
 
 
 def register_stage(stage_id: str) -> Callable[[S], S]:

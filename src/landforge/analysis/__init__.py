@@ -1,0 +1,1 @@
+"""Geomorphometric analysis of heightmaps."""

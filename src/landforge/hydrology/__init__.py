@@ -1,0 +1,1 @@
+"""Grid hydrology: depression filling, flats, flow routing, accumulation, networks."""

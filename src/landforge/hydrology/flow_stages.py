@@ -1,0 +1,1 @@
+"""Stages hydrology.fill and hydrology.flow (being written)."""

@@ -1,0 +1,1 @@
+"""Stages hydrology.rivers, lakes, watersheds and carve (being written)."""
