@@ -31,19 +31,44 @@ def _needs(stage_id: str, tmp_path) -> dict:
     return {}
 
 
-def _inputs(stage, domain: RasterDomain) -> Terrain:
-    """A terrain holding every layer the stage reads, with plausible values."""
+SYNTHETIC = {"elevation", "detail", "mask", "moisture", "hardness", "sediment", "bedrock"}
+
+
+def _synthetic(name: str, domain: RasterDomain) -> np.ndarray:
     rng = np.random.default_rng(0)
     yy, xx = np.mgrid[0 : domain.rows, 0 : domain.cols]
+    base = np.sin(xx / 9.0) + np.cos(yy / 13.0) + 0.1 * rng.standard_normal(domain.shape)
+    if name in ("mask", "moisture", "hardness") or name.endswith("_mask"):
+        arr = (base - base.min()) / (base.max() - base.min())
+    else:
+        arr = 300.0 + 200.0 * base
+    return arr.astype(np.float32)
+
+
+def _provider(name: str, exclude: str):
+    """A registered stage that writes ``name`` from elevation alone (e.g. hydrology.flow)."""
+    for sid, cls in STAGES.items():
+        if sid == exclude:
+            continue
+        stage = cls()
+        if name in stage.writes() and set(stage.reads()) <= {"elevation"}:
+            return stage
+    raise LookupError(f"no stage writes layer '{name}' from elevation")
+
+
+def _inputs(stage, domain: RasterDomain) -> Terrain:
+    """A terrain holding every layer the stage reads: synthetic surfaces and masks, and
+    derived layers (flow directions, ...) made by the stage that writes them."""
+    terrain = Terrain(domain, {"elevation": _synthetic("elevation", domain)})
     layers = {}
     for use in stage.layer_uses():
-        if use.reads:
-            base = np.sin(xx / 9.0) + np.cos(yy / 13.0) + 0.1 * rng.standard_normal(domain.shape)
-            if use.name in ("mask", "moisture", "hardness") or use.name.endswith("_mask"):
-                arr = (base - base.min()) / (base.max() - base.min())
-            else:
-                arr = 300.0 + 200.0 * base
-            layers[use.name] = arr.astype(np.float32)
+        if not use.reads:
+            continue
+        if use.name in SYNTHETIC:
+            layers[use.name] = _synthetic(use.name, domain)
+        else:
+            made = _provider(use.name, stage.id).apply(terrain, Context.for_step(3, "provider"))
+            layers[use.name] = made[use.name]
     return Terrain(domain, layers)
 
 
