@@ -1,0 +1,110 @@
+"""``landforge analyze``: geomorphometric statistics of a heightmap against literature ranges."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import click
+from rich.console import Console
+from rich.table import Table
+
+from landforge.core.errors import InputFileError, ParameterError
+
+_FOLDER_FILES = ("terrain.npz", "heightmap.tif", "heightmap.png")
+
+
+def _resolve(path: Path) -> Path:
+    """A heightmap file: ``path`` itself, or the first landforge output inside a folder."""
+    if path.is_dir():
+        for name in _FOLDER_FILES:
+            if (path / name).is_file():
+                return path / name
+        raise InputFileError(
+            f"folder '{path}' holds no landforge heightmap ({', '.join(_FOLDER_FILES)})"
+        )
+    return path
+
+
+def parse_threshold(text: str, *, cell_size: float, n_valid: int) -> float:
+    """``--threshold``: m² (``5e5``), cells (``200c`` / ``200cells``) or % of area (``0.5%``)."""
+    t = text.strip().lower()
+    try:
+        if t.endswith("%"):
+            value = float(t[:-1]) / 100.0 * n_valid * cell_size**2
+        elif t.endswith("cells") or t.endswith("c"):
+            value = float(t.rstrip("cels")) * cell_size**2
+        else:
+            value = float(t)
+    except ValueError:
+        value = float("nan")
+    if not (math.isfinite(value) and value > 0):
+        raise ParameterError(
+            f"value {text!r} is not allowed; expected m² (5e5), cells (200c) or percent (0.5%)",
+            key="--threshold",
+        )
+    return value
+
+
+@click.command("analyze")
+@click.argument("path", type=click.Path())
+@click.option("--cell-size", type=float, help="Metres per cell (default: from the file).")
+@click.option(
+    "--threshold",
+    help="Channel threshold: m² (5e5), cells (200c) or % of area (0.5%); "
+    "default 0.1% of the area, at least 10 cells.",
+)
+@click.option("--json", "as_json", is_flag=True, help="Machine-readable output.")
+@click.option("--plot", "plot_path", type=click.Path(dir_okay=False), help="Write a PNG figure.")
+def command(
+    path: str, cell_size: float | None, threshold: str | None, as_json: bool, plot_path: str | None
+) -> None:
+    """Geomorphometric statistics of PATH (PNG16/TIFF/NPY/NPZ or a `generate` folder).
+
+    Prints each statistic beside its literature range and a realism verdict.
+    """
+    import numpy as np
+
+    from landforge.analysis import analyze, plot_report
+    from landforge.io import read_heightmap
+
+    file = _resolve(Path(path))
+    z, meta = read_heightmap(file)
+    if cell_size is None:
+        stored = meta.get("cell_size")
+        if stored is None:
+            raise click.UsageError(f"'{file}' stores no cell size; give it with --cell-size METRES")
+        cell_size = float(stored)
+    if not (math.isfinite(cell_size) and cell_size > 0):
+        raise ParameterError(
+            f"value {cell_size} is not allowed; expected metres > 0", key="--cell-size"
+        )
+    thr = None
+    if threshold is not None:
+        thr = parse_threshold(threshold, cell_size=cell_size, n_valid=int(np.isfinite(z).sum()))
+    report = analyze(z, cell_size=cell_size, channel_threshold=thr, keep_curves=bool(plot_path))
+    if plot_path:
+        plot_report(report, plot_path)
+    if as_json:
+        out = report.as_dict()
+        out["file"] = str(file)
+        if plot_path:
+            out["plot"] = str(plot_path)
+        click.echo(json.dumps(out, indent=2, ensure_ascii=False))
+        return
+    console = Console()
+    table = Table(title=f"{file} ({z.shape[0]}x{z.shape[1]}, {cell_size:g} m cells)")
+    for name, justify in (
+        ("statistic", "left"),
+        ("value", "right"),
+        ("literature", "left"),
+        ("", "left"),
+    ):
+        table.add_column(name, justify=justify)  # type: ignore[arg-type]
+    for row in report.table():
+        table.add_row(*row)
+    console.print(table)
+    console.print(report.verdict, highlight=False)
+    if plot_path:
+        console.print(f"wrote {plot_path}", highlight=False)

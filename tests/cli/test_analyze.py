@@ -1,0 +1,80 @@
+"""``landforge analyze`` through the real command group."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from landforge.cli.main import cli
+from landforge.noise import fbm
+from tests.analysis._reference_routing import patch_routing
+
+
+@pytest.fixture(autouse=True)
+def _routing(monkeypatch):
+    patch_routing(monkeypatch)
+
+
+@pytest.fixture(scope="module")
+def heights():
+    return (fbm((64, 64), cell_size=10.0, wavelength=400.0, octaves=5, seed=2) * 100).astype(
+        np.float32
+    )
+
+
+def _run(*args):
+    return CliRunner().invoke(cli, list(args), catch_exceptions=False)
+
+
+def test_npy_needs_cell_size(tmp_path, heights):
+    p = tmp_path / "h.npy"
+    np.save(p, heights)
+    r = _run("analyze", str(p))
+    assert r.exit_code == 2
+    assert "--cell-size" in r.output and len(r.output.strip().splitlines()) == 1
+
+
+def test_table_json_and_plot(tmp_path, heights):
+    p = tmp_path / "h.npy"
+    np.save(p, heights)
+    r = _run("analyze", str(p), "--cell-size", "10")
+    assert r.exit_code == 0, r.output
+    assert "Hack exponent" in r.output and "realism checks pass" in r.output
+    png = tmp_path / "fig.png"
+    r = _run(
+        "analyze", str(p), "--cell-size", "10", "--json", "--plot", str(png), "--threshold", "20c"
+    )
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.output)
+    assert d["values"]["channel_threshold"] == pytest.approx(2000.0)
+    assert "verdict" in d and "hack_exponent" in d["ranges"]
+    assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_folder_with_stored_cell_size(tmp_path, heights):
+    from landforge.io import write_png16
+
+    write_png16(tmp_path / "heightmap.png", heights, cell_size=10.0)
+    r = _run("analyze", str(tmp_path), "--json")
+    assert r.exit_code == 0, r.output
+    assert json.loads(r.output)["values"]["cell_size"] == 10.0
+
+
+@pytest.mark.parametrize("content", [b"not an image", None])
+def test_unreadable_or_missing_file(tmp_path, content):
+    p = tmp_path / "h.png"
+    if content is not None:
+        p.write_bytes(content)
+    r = _run("analyze", str(p), "--cell-size", "10")
+    assert r.exit_code == 2
+    assert r.output.startswith("landforge: error:") and len(r.output.strip().splitlines()) == 1
+
+
+def test_bad_threshold(tmp_path, heights):
+    p = tmp_path / "h.npy"
+    np.save(p, heights)
+    r = _run("analyze", str(p), "--cell-size", "10", "--threshold", "lots")
+    assert r.exit_code == 2 and "--threshold" in r.output
