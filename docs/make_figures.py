@@ -40,6 +40,7 @@ def main() -> None:
         write_preview(path, t, sea_level=preview_sea_level(t))
         print("wrote", path)
     noise_gallery(HERE / "noise_gallery.png")
+    river_network(HERE / "hydrology_jacksboro.png")
 
 
 def noise_gallery(path: Path, tile: int = 256, columns: int = 4) -> None:
@@ -61,3 +62,39 @@ def noise_gallery(path: Path, tile: int = 256, columns: int = 4) -> None:
 
 if __name__ == "__main__":
     main()
+
+
+def river_network(path: Path) -> None:
+    """Rivers of the Jacksboro DEM (SRTM, shipped by matplotlib) coloured by Strahler order."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib import cbook
+
+    from landforge.hydrology.fill import fill_depressions
+    from landforge.hydrology.network import extract_rivers, strahler_order
+    from landforge.hydrology.routing import d8_receivers, flow_accumulation, topological_order
+    from landforge.io import hillshade
+
+    z = cbook.get_sample_data("jacksboro_fault_dem.npz")["elevation"].astype(np.float32)
+    cell = 83.5  # metres: the mean of the DEM's 74.5 m x 92.5 m cells
+    filled = fill_depressions(z, epsilon=0.001)
+    rcv = d8_receivers(filled, cell_size=cell)
+    stack = topological_order(rcv)
+    area = flow_accumulation(rcv, stack=stack, cell_area=cell * cell, shape=z.shape)
+    rivers = extract_rivers(area, threshold=2e6)
+    order = strahler_order(rcv, stack=stack, channel_mask=rivers)
+    fig, ax = plt.subplots(figsize=(7, 6), dpi=110)
+    ax.imshow(hillshade(z, cell_size=cell), cmap="gray", vmin=0, vmax=1)
+    shown = np.ma.masked_where(order == 0, order)
+    top = int(order.max())
+    cmap = plt.get_cmap("plasma_r", top)
+    im = ax.imshow(shown, cmap=cmap, vmin=0.5, vmax=top + 0.5, interpolation="nearest")
+    fig.colorbar(im, ax=ax, label="Strahler order", shrink=0.8, ticks=range(1, top + 1))
+    ax.set_title("Jacksboro DEM: rivers draining > 2 km², by Strahler order")
+    ax.set_axis_off()
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    print("wrote", path)

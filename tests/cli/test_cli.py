@@ -210,3 +210,46 @@ def test_internal_error_exits_1_with_one_line(tmp_path, monkeypatch):
     assert r.exit_code == 1
     assert r.stderr.strip() == "landforge: error: internal error: ZeroDivisionError: boom"
     assert listing(tmp_path / "out") == set()
+
+
+def test_generate_writes_river_geojson(tmp_path):
+    recipe = tmp_path / "rivers.toml"
+    recipe.write_text(
+        """seed = 3
+[domain]
+shape = [64, 64]
+cell_size = 50.0
+
+[[steps]]
+id = "base"
+use = "noise.fbm"
+wavelength = 2000.0
+
+[[steps]]
+id = "drain"
+use = "hydrology.fill"
+epsilon = 0.001
+
+[[steps]]
+id = "flow"
+use = "hydrology.flow"
+
+[[steps]]
+id = "rivers"
+use = "hydrology.rivers"
+threshold = 200000.0
+"""
+    )
+    r = invoke(
+        "generate", str(recipe), "--format", "png16,geojson", "-q", "-o", str(tmp_path / "o")
+    )
+    assert r.exit_code == 0, r.output
+    data = json.loads((tmp_path / "o" / "rivers.geojson").read_text())
+    assert data["type"] == "FeatureCollection" and data["features"]
+    for f in data["features"]:
+        assert f["geometry"]["type"] == "LineString" and f["properties"]["order"] >= 1
+        for x, y in f["geometry"]["coordinates"]:
+            assert 0.0 <= x <= 63 * 50.0 and 0.0 <= y <= 63 * 50.0
+    r = invoke("generate", "--size", "32", "--format", "geojson", "-q", "-o", str(tmp_path / "p"))
+    assert r.exit_code == 2 and "need layer 'flow_direction'" in r.stderr
+    assert listing(tmp_path / "p") == set()

@@ -344,8 +344,11 @@ def test_read_info_npz_and_tiff(tmp_path, terrain):
 # ---- export ---------------------------------------------------------------------------
 
 
+HEIGHTMAP_FORMATS = [f for f in hm.FORMATS if f != "geojson"]  # geojson needs river layers
+
+
 def test_export_all(tmp_path, terrain):
-    paths = hm.export(terrain, tmp_path / "out", list(hm.FORMATS), recipe_text=RECIPE)
+    paths = hm.export(terrain, tmp_path / "out", HEIGHTMAP_FORMATS, recipe_text=RECIPE)
     names = [p.name for p in paths]
     assert names == [
         "heightmap.png",
@@ -391,7 +394,7 @@ def test_writers_under_a_file(tmp_path, terrain):
 
 def test_terrain_not_mutated(tmp_path, terrain):
     before = {k: v.copy() for k, v in terrain.layers.items()}
-    hm.export(terrain, tmp_path, list(hm.FORMATS))
+    hm.export(terrain, tmp_path, HEIGHTMAP_FORMATS)
     for k, v in before.items():
         assert np.array_equal(terrain[k], v)
 

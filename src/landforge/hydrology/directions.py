@@ -31,6 +31,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from landforge.core.errors import LayerError
+
 __all__ = [
     "DC",
     "DIST",
@@ -38,6 +40,7 @@ __all__ = [
     "NAMES",
     "NO_FLOW",
     "codes_to_receivers",
+    "receivers_from_layer",
     "receivers_to_codes",
 ]
 
@@ -130,3 +133,27 @@ def receivers_to_codes(receivers: NDArray[np.integer], shape: tuple[int, int]) -
         bad = int(np.flatnonzero(codes.ravel() == -2)[0])
         raise ValueError(f"receiver of cell {bad} is not one of its 8 neighbours")
     return codes
+
+
+def receivers_from_layer(flow_direction: NDArray[np.floating]) -> NDArray[np.int64]:
+    """Flat receivers from a ``flow_direction`` layer of D8 codes (float32, NaN = no flow).
+
+    Raises
+    ------
+    LayerError
+        If the layer holds anything but whole codes -1..7 (e.g. D-infinity angles).
+
+    Examples
+    --------
+    >>> receivers_from_layer(np.array([[0.0, -1.0]], np.float32)).tolist()
+    [1, 1]
+    """
+    codes = np.nan_to_num(np.asarray(flow_direction, dtype=np.float64), nan=-1.0)
+    if codes.size and not (
+        np.all(codes == np.round(codes)) and codes.min() >= -1 and codes.max() <= 7
+    ):
+        raise LayerError(
+            "layer 'flow_direction' must hold D8 codes -1..7 (hydrology.flow with method "
+            "d8 or mfd); it holds other values (D-infinity angles?)"
+        )
+    return codes_to_receivers(codes)

@@ -15,11 +15,11 @@ from typing import Annotated
 import numpy as np
 from numpy.typing import NDArray
 
-from landforge.core.errors import LayerError, ParameterError
+from landforge.core.errors import ParameterError
 from landforge.core.registry import register_stage
 from landforge.core.stage import Context, Intent, LayerUse, Param, Stage
 from landforge.core.terrain import Terrain
-from landforge.hydrology.directions import codes_to_receivers
+from landforge.hydrology.directions import receivers_from_layer
 from landforge.hydrology.fill import fill_depressions
 from landforge.hydrology.network import (
     DEPTH_COEFFICIENT,
@@ -65,15 +65,7 @@ WidthExponent = Annotated[
 
 def _flow(terrain: Terrain) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     """Flat receivers and topological order from the ``flow_direction`` layer."""
-    codes = np.nan_to_num(terrain["flow_direction"], nan=-1.0)
-    if codes.size and not (
-        np.all(codes == np.round(codes)) and codes.min() >= -1 and codes.max() <= 7
-    ):
-        raise LayerError(
-            "layer 'flow_direction' must hold D8 codes -1..7 (hydrology.flow with method "
-            "d8 or mfd); it holds other values (D-infinity angles?)"
-        )
-    rcv = codes_to_receivers(codes)
+    rcv = receivers_from_layer(terrain["flow_direction"])
     return rcv, np.asarray(topological_order(rcv), dtype=np.int64)
 
 
@@ -134,11 +126,17 @@ class Rivers(Stage):
             area, coefficient=self.discharge_coefficient, exponent=self.discharge_exponent
         )
         width = river_width(q, coefficient=self.width_coefficient, exponent=self.width_exponent)
+        laws = {
+            "discharge_coefficient": self.discharge_coefficient,
+            "discharge_exponent": self.discharge_exponent,
+            "width_coefficient": self.width_coefficient,
+            "width_exponent": self.width_exponent,
+        }
         return terrain.with_layers(
             river_mask=mask.astype(np.float32),
             river_width=np.where(mask, width, 0.0).astype(np.float32),
             stream_order=order.astype(np.float32),
-        )
+        ).with_attrs(river_laws=laws)
 
 
 @register_stage("hydrology.lakes")

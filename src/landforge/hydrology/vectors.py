@@ -19,8 +19,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from landforge.core.terrain import RasterDomain
+from landforge.core.errors import LayerError
+from landforge.core.terrain import RasterDomain, Terrain
 from landforge.hydrology import _network_kernels as _k
+from landforge.hydrology.directions import receivers_from_layer
 from landforge.hydrology.network import (
     DISCHARGE_COEFFICIENT,
     DISCHARGE_EXPONENT,
@@ -34,7 +36,7 @@ from landforge.hydrology.network import (
 )
 from landforge.io.atomic import atomic_write
 
-__all__ = ["river_polylines", "to_geojson", "write_geojson"]
+__all__ = ["river_polylines", "terrain_river_polylines", "to_geojson", "write_geojson"]
 
 
 def river_polylines(
@@ -141,6 +143,48 @@ def river_polylines(
 
 
 _PROPERTIES = ("order", "upstream_area", "discharge", "width", "length")
+
+
+def terrain_river_polylines(terrain: Terrain) -> list[dict[str, Any]]:
+    """The river network of a terrain made by ``hydrology.flow`` and ``hydrology.rivers``.
+
+    Reads the ``flow_direction``, ``flow_accumulation``, ``river_mask`` and
+    ``stream_order`` layers, and the discharge and width laws the rivers step used
+    (``terrain.attrs["river_laws"]``, defaults otherwise).
+
+    Raises
+    ------
+    LayerError
+        If a layer is missing (the message names it).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from landforge.core import RasterDomain
+    >>> layers = {"flow_direction": np.array([[0, 0, -1]], np.float32),
+    ...           "flow_accumulation": np.array([[1e6, 2e6, 3e6]], np.float32),
+    ...           "river_mask": np.ones((1, 3), np.float32),
+    ...           "stream_order": np.ones((1, 3), np.float32)}
+    >>> lines = terrain_river_polylines(Terrain(RasterDomain((1, 3), 1000.0), layers))
+    >>> len(lines), lines[0]["coordinates"][0]
+    (1, [0.0, 0.0])
+    """
+    for name in ("flow_direction", "flow_accumulation", "river_mask", "stream_order"):
+        if name not in terrain:
+            raise LayerError(
+                f"river vectors need layer '{name}' (add hydrology.flow and hydrology.rivers "
+                "steps to the recipe)"
+            )
+    rcv = receivers_from_layer(terrain["flow_direction"])
+    laws = dict(terrain.attrs.get("river_laws", {}))
+    return river_polylines(
+        rcv,
+        channel_mask=np.asarray(terrain["river_mask"]) > 0.5,
+        order=np.asarray(terrain["stream_order"]),
+        area=np.asarray(terrain["flow_accumulation"], dtype=np.float64),
+        domain=terrain.domain,
+        **{k: float(v) for k, v in laws.items()},
+    )
 
 
 def to_geojson(polylines: list[dict[str, Any]]) -> dict[str, Any]:

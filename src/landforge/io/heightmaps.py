@@ -1288,6 +1288,12 @@ def _export_preview(path: Path, terrain: Terrain, layer: str, recipe_text: str |
     write_preview(path, terrain, sea_level=preview_sea_level(terrain, layer), layer=layer)
 
 
+def _export_geojson(path: Path, terrain: Terrain, layer: str, recipe_text: str | None) -> None:
+    from landforge.hydrology.vectors import terrain_river_polylines, write_geojson
+
+    write_geojson(path, terrain_river_polylines(terrain))
+
+
 FORMATS: dict[str, ExportFormat] = {
     f.name: f
     for f in (
@@ -1316,6 +1322,12 @@ FORMATS: dict[str, ExportFormat] = {
             "every layer as float32 plus recipe and metadata (numpy .npz)",
         ),
         ExportFormat("preview", "preview.png", _export_preview, "8-bit RGB shaded-relief picture"),
+        ExportFormat(
+            "geojson",
+            "rivers.geojson",
+            _export_geojson,
+            "river network polylines with order, discharge and width (needs hydrology.rivers)",
+        ),
     )
 }
 """Export formats by name. ``basename`` names the heightmap files only: the
@@ -1335,9 +1347,9 @@ def export(
 
     File names: ``png16`` -> ``{basename}.png``, ``r16`` -> ``{basename}.r16``,
     ``tiff`` -> ``{basename}.tif``, ``npz`` -> ``terrain.npz``, ``preview`` ->
-    ``preview.png``. The folder is created if needed. All format names are
-    checked before anything is written. The preview paints water below
-    :func:`preview_sea_level`.
+    ``preview.png``, ``geojson`` -> ``rivers.geojson``. The folder is created if
+    needed. All format names are checked before anything is written. The preview
+    paints water below :func:`preview_sea_level`.
 
     Parameters
     ----------
