@@ -1,13 +1,6 @@
 import numpy as np
 import pytest
 
-from tests.analysis._reference_routing import patch_routing
-
-
-@pytest.fixture(autouse=True)
-def _routing(monkeypatch):
-    patch_routing(monkeypatch)
-
 
 @pytest.fixture(scope="session")
 def jacksboro():

@@ -19,11 +19,8 @@ from landforge.analysis import (
     spectral_exponent,
 )
 from landforge.core.errors import ParameterError, ShapeError
+from landforge.hydrology.routing import flow_accumulation, topological_order
 from landforge.noise import fbm
-from tests.analysis._reference_routing import (
-    hydrology_routing_available,
-    reference_route,
-)
 
 DIMENSIONLESS = (
     "depression_fraction",
@@ -33,6 +30,7 @@ DIMENSIONLESS = (
     "hack_exponent",
     "concavity_slope_area",
     "concavity_chi",
+    "concavity_chi_linear",
     "max_order",
     "bifurcation_ratio",
     "length_ratio",
@@ -41,10 +39,6 @@ DIMENSIONLESS = (
     "hypsometric_integral",
     "spectral_exponent",
 )
-
-
-def _routed(z, cell_size):
-    return None if hydrology_routing_available() else reference_route(z, cell_size=cell_size)
 
 
 def _surface(beta, n=128, seed=0):
@@ -85,10 +79,8 @@ def test_hack_on_comb():
     for r in range(1, rows):
         for c in range(cols):
             rcv[r * cols + c] = (r - 1) * cols + c  # columns drain north to the trunk
-    from tests.analysis._reference_routing import accumulation, stack
-
-    stk = stack(rcv)
-    area = accumulation(rcv, stk)
+    stk = topological_order(rcv)
+    area = flow_accumulation(rcv, stack=stk)
     fit = hack_exponent(rcv, stack=stk, area=area, channel_mask=area >= 1, cols=cols, cell_size=1.0)
     assert 0.4 < fit.h < 1.0 and fit.r2 > 0.8
 
@@ -104,8 +96,9 @@ def test_horton_ratios_of_a_binary_tree():
     assert h.bifurcation == pytest.approx(2.0)
 
 
+@pytest.mark.parametrize("method", ["collinearity", "r2"])
 @pytest.mark.parametrize("theta", [0.35, 0.5, 0.7])
-def test_chi_recovers_theta_of_a_synthetic_network(theta):
+def test_chi_recovers_theta_of_a_synthetic_network(theta, method):
     # two tributaries joining a trunk, heights integrated with the given theta
     from landforge.analysis import chi
 
@@ -113,10 +106,8 @@ def test_chi_recovers_theta_of_a_synthetic_network(theta):
     rcv = np.r_[0, np.arange(n - 1), n - 20 + np.zeros(1, int), n + np.arange(19)]
     rcv[n] = 30  # tributary joins trunk cell 30
     size = rcv.size
-    from tests.analysis._reference_routing import accumulation, stack
-
-    stk = stack(rcv)
-    area = accumulation(rcv, stk, weights=np.linspace(1, 3, size))
+    stk = topological_order(rcv)
+    area = flow_accumulation(rcv, stack=stk, weights=np.linspace(1, 3, size))
     c = chi(
         rcv,
         stack=stk,
@@ -133,8 +124,83 @@ def test_chi_recovers_theta_of_a_synthetic_network(theta):
         area=area,
         channel_mask=np.ones(size, bool),
         cell_size=1.0,
+        method=method,
     )
+    assert fit.method == method
     assert fit.theta == pytest.approx(theta, abs=0.051)
+
+
+def _comb(n_trunk=200, n_tribs=6, trib_len=60):
+    """A trunk along row 0 draining west to (0, 0), ``n_tribs`` tributaries down columns.
+
+    Returns receivers, stack, area and the channel mask of the ``(trib_len + 1, n_trunk)``
+    grid (cells off the comb are isolated non-channel outlets).
+    """
+    cols = n_trunk
+    rcv = np.arange((trib_len + 1) * cols)
+    chan = np.zeros(rcv.size, bool)
+    rcv[1:cols] = np.arange(cols - 1)
+    chan[:cols] = True
+    for k in range(n_tribs):
+        col = (k + 1) * n_trunk // (n_tribs + 1)
+        cells = col + cols * np.arange(1, trib_len + 1)
+        rcv[cells] = cells - cols
+        chan[cells] = True
+    stk = topological_order(rcv)
+    rng = np.random.default_rng(1)
+    area = flow_accumulation(rcv, stack=stk, weights=rng.uniform(1, 4, rcv.size))
+    return rcv, stk, area, chan
+
+
+@pytest.mark.parametrize("theta", [0.25, 0.4, 0.55])
+def test_collinearity_recovers_theta_when_chi_z_is_not_straight(theta):
+    # z a convex-up function of χ (non-uniform uplift history): every channel still lies
+    # on the same χ-z curve, so collinearity finds θ; a straight-line fit does not
+    from landforge.analysis import chi
+
+    rcv, stk, area, chan = _comb()
+    c = chi(rcv, stack=stk, area=area, channel_mask=chan, cols=200, cell_size=1.0, theta=theta)
+    c = np.nan_to_num(c) / np.nanmax(c)
+    z = (c**2 * 500.0 + 30.0 * np.sqrt(c)).reshape(-1, 200)
+    kw = dict(stack=stk, area=area, channel_mask=chan, cell_size=1.0)
+    fit = chi_concavity(z, rcv, **kw)
+    assert fit.theta == pytest.approx(theta, abs=1e-9)
+    assert fit.basin_thetas.tolist() == pytest.approx([theta])
+    assert fit.theta_r2 != pytest.approx(theta, abs=0.051)
+    assert chi_concavity(z, rcv, method="r2", **kw).theta == fit.theta_r2
+
+
+def test_collinearity_recovers_theta_on_a_routed_network(noise):
+    # a real D8 tree (routed fBm); channel heights set to 2·χ(θ = 0.4) plus 0.5 m noise
+    from landforge.analysis import chi, route
+
+    r = route(noise, cell_size=10.0)
+    n = noise.shape[1]
+    chan = r.area >= 0.001 * noise.size * 100.0
+    kw = dict(stack=r.stack, area=r.area, channel_mask=chan, cell_size=10.0)
+    c = chi(r.receivers, cols=n, theta=0.4, **kw)
+    z = np.where(chan, 2.0 * np.nan_to_num(c), 0.0)
+    z += np.random.default_rng(0).normal(0.0, 0.5, z.shape) * chan
+    fit = chi_concavity(z.reshape(noise.shape), r.receivers, **kw)
+    assert fit.n_basins >= 2
+    assert fit.theta == pytest.approx(0.4)
+    # σ only scales the log-likelihood, never moves its argmax
+    other = chi_concavity(z.reshape(noise.shape), r.receivers, sigma=1e-4, **kw)
+    assert other.theta == fit.theta
+    assert other.log_likelihood == pytest.approx(fit.log_likelihood * 1e4, rel=1e-9)
+
+
+def test_chi_concavity_rejects_unknown_method():
+    with pytest.raises(ParameterError):
+        chi_concavity(
+            np.zeros((1, 3)),
+            np.array([0, 0, 1]),
+            stack=np.arange(3),
+            area=np.ones(3),
+            channel_mask=np.ones(3, bool),
+            cell_size=1.0,
+            method="disorder",
+        )
 
 
 @pytest.mark.parametrize("beta", [2.0, 3.0, 4.0])
@@ -154,14 +220,14 @@ def noise():
 
 @pytest.fixture(scope="module")
 def noise_report(noise):
-    return analyze(noise, cell_size=10.0, routing=_routed(noise, 10.0))
+    return analyze(noise, cell_size=10.0)
 
 
 def test_invariant_to_vertical_and_horizontal_scaling(noise, noise_report):
     scaled_z = noise * np.float32(4.0)  # exact in float32
-    r_z = analyze(scaled_z, cell_size=10.0, routing=_routed(scaled_z, 10.0))
-    r_x = analyze(noise, cell_size=80.0, routing=_routed(noise, 80.0))
-    r_x3 = analyze(noise, cell_size=3.0, routing=_routed(noise, 3.0))
+    r_z = analyze(scaled_z, cell_size=10.0)
+    r_x = analyze(noise, cell_size=80.0)
+    r_x3 = analyze(noise, cell_size=3.0)
     for key in DIMENSIONLESS:
         a = getattr(noise_report, key)
         for other in (r_z, r_x, r_x3):
@@ -182,7 +248,7 @@ def test_nan_cells_are_left_out(noise):
     z = noise.copy()
     z[40:60, 50:90] = np.nan
     z[:, :3] = np.nan
-    r = analyze(z, cell_size=10.0, routing=_routed(z, 10.0))
+    r = analyze(z, cell_size=10.0)
     assert r.valid_fraction == pytest.approx(1 - (20 * 40 + 128 * 3) / 128**2)
     for key in ("hack_exponent", "concavity_chi", "hypsometric_integral", "spectral_exponent"):
         assert math.isfinite(getattr(r, key)), key
@@ -212,9 +278,17 @@ def test_bad_input():
 
 
 @pytest.fixture(scope="module")
-def jacksboro_report(jacksboro):
+def jacksboro_routing(jacksboro):
+    from landforge.analysis import route
+
     z, cs = jacksboro
-    return analyze(z, cell_size=cs, routing=_routed(z, cs))
+    return route(z, cell_size=cs)
+
+
+@pytest.fixture(scope="module")
+def jacksboro_report(jacksboro, jacksboro_routing):
+    z, cs = jacksboro
+    return analyze(z, cell_size=cs, routing=jacksboro_routing)
 
 
 def test_jacksboro_hack_and_realism(jacksboro_report):
@@ -226,12 +300,32 @@ def test_jacksboro_hack_and_realism(jacksboro_report):
     assert r.verdict.startswith("fluvial-like"), r.verdict
 
 
-def test_jacksboro_chi_concavity_near_range(jacksboro_report):
-    # The χ scan gives 0.65 on this DEM (a flat R² curve: 0.64 at θ = 0.45, 0.67 at 0.65);
-    # see docs/analysis.md. Within 0.1 of the literature range.
-    assert 0.3 <= jacksboro_report.concavity_chi <= 0.7
-
-
-@pytest.mark.xfail(strict=True, reason="χ-concavity of Jacksboro is 0.65, above 0.3-0.6")
 def test_jacksboro_chi_concavity_in_literature_range(jacksboro_report):
+    # collinearity (Mudd et al. 2018) gives 0.55; the straight-line R² fit gives 0.65
     assert LITERATURE["concavity_chi"].contains(jacksboro_report.concavity_chi)
+    assert 0.6 <= jacksboro_report.concavity_chi_linear <= 0.7
+
+
+@pytest.mark.parametrize("min_basin_fraction", [0.01, 0.05])
+def test_jacksboro_collinearity_is_stable_across_thresholds(
+    jacksboro, jacksboro_routing, min_basin_fraction
+):
+    # 0.50-0.55 for channel thresholds 0.05 %-1 % of the area (R² fit: 0.65-0.80)
+    z, cs = jacksboro
+    r = jacksboro_routing
+    filled = np.asarray(r.filled, dtype=np.float64)
+    thetas = []
+    for frac in (0.0005, 0.001, 0.002, 0.005, 0.01):
+        chan = r.area >= frac * z.size * cs * cs
+        fit = chi_concavity(
+            filled,
+            r.receivers,
+            stack=r.stack,
+            area=r.area,
+            channel_mask=chan,
+            cell_size=cs,
+            min_basin_fraction=min_basin_fraction,
+        )
+        thetas.append(fit.theta)
+    assert max(thetas) - min(thetas) <= 0.1, thetas
+    assert all(LITERATURE["concavity_chi"].contains(t) for t in thetas), thetas

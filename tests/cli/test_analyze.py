@@ -10,12 +10,6 @@ from click.testing import CliRunner
 
 from landforge.cli.main import cli
 from landforge.noise import fbm
-from tests.analysis._reference_routing import patch_routing
-
-
-@pytest.fixture(autouse=True)
-def _routing(monkeypatch):
-    patch_routing(monkeypatch)
 
 
 @pytest.fixture(scope="module")

@@ -9,16 +9,21 @@ makes z against χ most linear within every basin is the χ-concavity.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from landforge.analysis import _collinearity as _collinearity_kernels
 from landforge.analysis import _kernels
 from landforge.analysis._fit import line_fit, log_bins
+from landforge.core.errors import ParameterError
 
 __all__ = [
+    "CHI_METHODS",
     "CHI_THETAS",
+    "COLLINEARITY_SIGMA",
     "ChiFit",
     "SlopeAreaFit",
     "channel_slopes",
@@ -181,20 +186,48 @@ class ChiFit:
     Attributes
     ----------
     theta : float
-        The scanned θ with the highest pooled R².
+        The concavity of the chosen ``method``: the joint maximum-likelihood θ of all
+        basins (``"collinearity"``) or the θ of the highest pooled R² (``"r2"``).
     r2 : float
-        Its pooled R² (1 - Σ residual / Σ total sum of squares over the basins).
+        Pooled R² of the regression through the origin at ``theta``.
     thetas, r2_curve : ndarray
-        Every scanned θ and its pooled R².
+        Every scanned θ and its pooled R² (1 - Σ RSS / Σ TSS over the basins).
     n_basins : int
-        Basins used.
+        Basins used by ``method``.
+    method : str
+        ``"collinearity"`` or ``"r2"``.
+    theta_r2 : float
+        The θ of the highest pooled R² (whatever ``method``).
+    theta_collinearity : float
+        The collinearity θ (NaN for ``method="r2"``, where it is not computed).
+    log_likelihood : ndarray
+        ``ln L`` summed over the basins at every scanned θ, with σ = ``sigma`` times the
+        relief of the basins (NaN for ``method="r2"``).
+    basin_thetas : ndarray
+        The maximum-likelihood θ of every basin used (empty for ``method="r2"``).
     """
+
+    @property
+    def theta_basin_median(self) -> float:
+        """Median of :attr:`basin_thetas` (NaN when empty)."""
+        return float(np.median(self.basin_thetas)) if self.basin_thetas.size else float("nan")
 
     theta: float
     r2: float
     thetas: NDArray[np.float64]
     r2_curve: NDArray[np.float64]
     n_basins: int
+    method: str = "collinearity"
+    theta_r2: float = float("nan")
+    theta_collinearity: float = float("nan")
+    log_likelihood: NDArray[np.float64] = field(default_factory=lambda: np.empty(0))
+    basin_thetas: NDArray[np.float64] = field(default_factory=lambda: np.empty(0))
+
+
+CHI_METHODS = ("collinearity", "r2")
+"""The χ-concavity estimators of :func:`chi_concavity`."""
+COLLINEARITY_SIGMA = 0.01
+"""σ of the collinearity likelihood as a fraction of the basins' relief (only scales ln L)."""
 
 
 def chi_concavity(
@@ -208,28 +241,49 @@ def chi_concavity(
     thetas: ArrayLike = CHI_THETAS,
     min_basin_fraction: float = 0.01,
     ref_area: float = 1.0,
+    method: str = "collinearity",
+    sigma: float = COLLINEARITY_SIGMA,
 ) -> ChiFit:
-    """The concavity θ that makes elevation most linear in χ across the channel network.
+    """The concavity θ that makes the channel network most collinear in χ.
 
-    For each θ in ``thetas`` χ is computed on every channel cell; within each basin (the
-    channel cells draining to one outlet, kept if the outlet's area is at least
-    ``min_basin_fraction`` of the valid area and it has at least 10 channel cells)
-    ``z - z_outlet`` is regressed on χ through the origin, as the integrated
-    stream-power law predicts. The pooled R², ``1 - Σ RSS / Σ TSS`` over the basins,
-    measures how collinear the network is; the θ with the highest pooled R² is chosen.
-    R² does not depend on the reference area (it only scales χ).
+    For each θ in ``thetas`` χ is computed on every channel cell. Basins are the channel
+    cells draining to one outlet, kept if the outlet's area is at least
+    ``min_basin_fraction`` of the valid area and it has at least 10 channel cells.
+
+    ``method="collinearity"`` (default) is the maximum-likelihood collinearity test of
+    Mudd et al. (2018): in each basin the trunk is the longest channel (by channel flow
+    length) from the outlet to a channel head, and every other channel cell belongs to a
+    tributary (a channel head's path down to a longer channel). At each tributary cell
+    the residual ``r`` is its elevation minus the trunk's elevation interpolated
+    linearly at its χ (cells with χ beyond the trunk's head are not compared). The
+    likelihood is ``L = Π exp(-r² / 2σ²)``; its argmax over θ is that of ``-Σ r²`` and so
+    does not depend on σ (``sigma`` times the relief of the basins only scales the
+    reported ``log_likelihood``). Basins with no compared tributary cell at some θ are
+    left out. One θ is assumed for the whole landscape: ``theta`` maximises the joint
+    likelihood of all basins (the sum of their ``ln L``). The per-basin maximum-likelihood
+    θ, which Mudd et al. map and summarise by their median, are in ``basin_thetas``; with
+    the few basins of a small DEM their median is much less stable than the joint θ.
+
+    ``method="r2"`` regresses ``z - z_outlet`` on χ through the origin in each basin, as
+    the integrated stream-power law predicts, and chooses the θ with the highest pooled
+    R², ``1 - Σ RSS / Σ TSS`` over the basins. It assumes uniform uplift and erodibility
+    (a straight χ-z profile); collinearity does not. The pooled R² curve is computed for
+    both methods. Neither depends on the reference area (it only scales χ).
 
     Examples
     --------
-    >>> a = np.logspace(6, 2, 200)  # outlet first; z built with θ = 0.4
-    >>> rcv = np.r_[0, np.arange(199)]
-    >>> dz = 0.5 * ((1 / a[1:]) ** 0.4 + (1 / a[:-1]) ** 0.4)
-    >>> z = np.r_[0.0, np.cumsum(dz)]
-    >>> fit = chi_concavity(z[None, :], rcv, stack=np.arange(200), area=a,
-    ...                     channel_mask=np.ones(200, bool), cell_size=1.0)
-    >>> float(fit.theta)
-    0.4
+    >>> a = np.r_[np.logspace(6, 2, 200), np.logspace(4, 2, 50)]  # outlet first
+    >>> rcv = np.r_[0, np.arange(199), 100, np.arange(200, 249)]  # a tributary joins at 100
+    >>> from landforge.analysis import chi
+    >>> c = chi(rcv, stack=np.arange(250), area=a, channel_mask=np.ones(250, bool), cols=250,
+    ...         cell_size=1.0, theta=0.4)
+    >>> fit = chi_concavity((5.0 * c)[None, :], rcv, stack=np.arange(250), area=a,
+    ...                     channel_mask=np.ones(250, bool), cell_size=1.0)
+    >>> float(fit.theta), fit.method
+    (0.4, 'collinearity')
     """
+    if method not in CHI_METHODS:
+        raise ParameterError(f"method {method!r} must be one of {CHI_METHODS}")
     z = np.asarray(elevation, dtype=np.float64)
     cols = z.shape[-1]
     zf = z.ravel()
@@ -247,10 +301,11 @@ def chi_concavity(
     keep = keep_b[label]
     label = label[keep]
     nb = int(keep_b.sum())
+    nan = float("nan")
     if nb == 0:
-        nan = float("nan")
-        return ChiFit(nan, nan, th, np.full(th.size, np.nan), 0)
-    y = zf[members][keep] - zf[basin[members][keep]]
+        return ChiFit(nan, nan, th, np.full(th.size, np.nan), 0, method)
+    cells = np.flatnonzero(members)[keep]
+    y = zf[cells] - zf[basin[cells]]
     syy = np.bincount(label, weights=y * y, minlength=big.size)
     sy = np.bincount(label, weights=y, minlength=big.size)
     n = np.bincount(label, minlength=big.size).astype(np.float64)
@@ -258,14 +313,78 @@ def chi_concavity(
         tss = float(np.nansum(syy - np.where(n > 0, sy * sy / n, 0.0)))
     curve = np.full(th.size, np.nan)
     for t in range(th.size):
-        x = values[t][members][keep]
+        x = values[t][cells]
         sxx = np.bincount(label, weights=x * x, minlength=big.size)
         sxy = np.bincount(label, weights=x * y, minlength=big.size)
         with np.errstate(invalid="ignore", divide="ignore"):
             rss = syy - np.where(sxx > 0, sxy * sxy / sxx, 0.0)
         if tss > 0:
             curve[t] = 1.0 - float(rss.sum()) / tss
-    if not np.isfinite(curve).any():
-        return ChiFit(float("nan"), float("nan"), th, curve, nb)
-    best = int(np.nanargmax(curve))
-    return ChiFit(float(th[best]), float(curve[best]), th, curve, nb)
+    theta_r2 = float(th[int(np.nanargmax(curve))]) if np.isfinite(curve).any() else nan
+
+    def r2_at(theta: float) -> float:
+        return float(curve[int(np.flatnonzero(th == theta)[0])]) if math.isfinite(theta) else nan
+
+    if method == "r2":
+        return ChiFit(theta_r2, r2_at(theta_r2), th, curve, nb, method, theta_r2)
+
+    theta_c, loglik, basin_best, n_used = _collinearity(
+        zf,
+        receivers,
+        stack,
+        chan,
+        cols,
+        cell_size,
+        values,
+        big[keep_b],
+        cells,
+        label,
+        th,
+        sigma,
+    )
+    return ChiFit(
+        theta_c, r2_at(theta_c), th, curve, n_used, method, theta_r2, theta_c, loglik, basin_best
+    )
+
+
+def _collinearity(
+    zf: NDArray[np.float64],
+    receivers: ArrayLike,
+    stack: ArrayLike,
+    chan: NDArray[np.bool_],
+    cols: int,
+    cell_size: float,
+    values: NDArray[np.float64],
+    outlets: NDArray[np.int64],
+    cells: NDArray[np.int64],
+    label: NDArray[np.int64],
+    th: NDArray[np.float64],
+    sigma: float,
+) -> tuple[float, NDArray[np.float64], NDArray[np.float64], int]:
+    """Joint ML θ (argmax of summed ln L), summed ln L, per-basin ML θ, basins used."""
+    nan = float("nan")
+    rcv = _flat(receivers, np.int64)
+    stk = _flat(stack, np.int64)
+    links = _kernels.link_lengths(rcv, int(cols), float(cell_size))
+    # longest flow length up the channel network only: hillslope links count zero
+    length = _kernels.longest_upstream_length(rcv, stk, links * chan)
+    donor = _collinearity_kernels.main_donors(rcv, stk, links, length, chan)
+    trunk_cells, trunk_start = _collinearity_kernels.trunks(outlets, donor)
+    # renumber basin labels to the kept outlets
+    kept_index = np.full(int(label.max()) + 1 if label.size else 0, -1, dtype=np.int64)
+    kept_index[np.unique(label)] = np.arange(np.unique(label).size)
+    node_basin = kept_index[label]
+    on_trunk = np.zeros(zf.size, dtype=bool)
+    on_trunk[trunk_cells] = True
+    trib = ~on_trunk[cells]
+    sse, count = _collinearity_kernels.trunk_residuals(
+        values, zf, trunk_cells, trunk_start, cells[trib], node_basin[trib]
+    )
+    used = (count > 0).all(axis=0)
+    if not used.any():
+        return nan, np.full(th.size, np.nan), np.empty(0), 0
+    relief = float(zf[cells].max() - zf[cells].min())
+    s = sigma * relief if relief > 0 else 1.0
+    loglik = -sse[:, used].sum(axis=1) / (2.0 * s * s)
+    basin_best = th[np.argmin(sse[:, used], axis=0)]
+    return float(th[int(np.argmax(loglik))]), loglik, basin_best, int(used.sum())

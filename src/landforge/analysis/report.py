@@ -133,6 +133,7 @@ class Report:
     concavity_slope_area_r2: float
     concavity_chi: float
     concavity_chi_r2: float
+    concavity_chi_linear: float
     chi_basins: int
     max_order: int
     bifurcation_ratio: float
@@ -217,6 +218,7 @@ class Report:
             ("closed depressions (area)", self.depression_fraction),
             ("pits (count)", self.pit_count),
             ("flats (area)", self.flat_fraction),
+            ("concavity θ (χ, linear R² fit)", self.concavity_chi_linear),
             ("max Strahler order", self.max_order),
             ("drainage density (1/m)", self.drainage_density),
             ("mean slope (m/m)", self.slope_mean),
@@ -368,6 +370,7 @@ def analyze(
         concavity_slope_area_r2=sa.r2,
         concavity_chi=cf.theta,
         concavity_chi_r2=cf.r2,
+        concavity_chi_linear=cf.theta_r2,
         chi_basins=cf.n_basins,
         max_order=int(order.max()) if order.size else 0,
         bifurcation_ratio=hr.bifurcation,
