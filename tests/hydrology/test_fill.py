@@ -153,3 +153,16 @@ def test_bad_shape(bad):
 def test_negative_parameters(key):
     with pytest.raises(ParameterError, match=key):
         fill_depressions(np.zeros((3, 3)), **{key: -1.0})
+
+
+@settings(max_examples=60, deadline=None)
+@given(grids())
+def test_in_place_and_out_match_a_fresh_fill(z):
+    z = z.astype(np.float32)
+    expected = fill_depressions(z, epsilon=1e-3)
+    inplace = z.copy()
+    assert fill_depressions(inplace, epsilon=1e-3, out=inplace) is inplace
+    np.testing.assert_array_equal(inplace.view(np.uint32), expected.view(np.uint32))
+    out = np.full_like(z, -7.0)
+    fill_depressions(z, epsilon=1e-3, out=out)
+    np.testing.assert_array_equal(out.view(np.uint32), expected.view(np.uint32))

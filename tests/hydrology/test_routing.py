@@ -159,3 +159,44 @@ def test_cycle_and_bad_receivers():
 def test_bad_shapes(fn):
     with pytest.raises(ShapeError, match=r"\(4,\)"):
         fn(np.zeros(4))
+
+
+def test_flat_joined_through_low_edges():
+    # two flat pockets of the same height joined only through low-edge cells (a corridor
+    # draining south in its middle): Barnes' A is the maximum over the joined flat
+    z = np.full((7, 13), 9.0, dtype=np.float32)
+    z[1:6, 1:4] = 5.0
+    z[2:5, 9:12] = 5.0
+    z[3, 4:9] = 5.0
+    z[4, 6] = 4.0
+    z[5, 6] = 3.0
+    z[6, 6] = 2.0
+    expected = np.array(
+        [
+            [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0],
+            [0, 9, 7, 7, 0, 2, 2, 2, 0, 0, 0, 0, 0],
+            [0, 9, 6, 5, 0, 0, 0, 0, 0, 5, 7, 9, 0],
+            [0, 9, 6, 5, 3, 0, 0, 0, 3, 5, 6, 9, 0],
+            [0, 9, 6, 5, 0, 0, 0, 0, 0, 5, 7, 9, 0],
+            [0, 9, 7, 7, 0, 0, 0, 0, 0, 0, 0, 0, 0],
+            [0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0],
+        ],
+        dtype=np.int32,
+    )
+    np.testing.assert_array_equal(resolve_flats(z), expected)
+    assert ref.drains(d8_receivers(z))
+
+
+def test_accumulation_many_donors_and_errors_order():
+    n = 1000
+    rcv = np.zeros(n, dtype=np.int64)  # 999 donors of cell 0: beyond a uint8 count
+    acc = flow_accumulation(rcv, cell_area=2.0)
+    assert acc[0] == 2.0 * n and (acc[1:] == 2.0).all()
+    w = np.arange(n, dtype=np.float64)
+    assert flow_accumulation(rcv, weights=w)[0] == w.sum()
+    with pytest.raises(ValueError, match="range"):
+        flow_accumulation(np.array([5, 0]), shape=(3, 3))
+    with pytest.raises(ValueError, match="range"):
+        flow_accumulation(np.array([-1, 0]), weights=np.ones(3))
+    with pytest.raises(ShapeError):
+        flow_accumulation(np.array([1, 1]), shape=(3, 3))

@@ -6,8 +6,8 @@ import numpy as np
 from numba import njit
 
 from landforge.hydrology._queues import (
-    heap_pop,
-    heap_push,
+    heap4_pop,
+    heap4_push,
     sortable_bits,
     stack_push,
 )
@@ -30,93 +30,90 @@ def _step(v, eps):
     return w
 
 
-@njit(cache=True, inline="always")
-def _nb(p, k, r, c, rows, cols, offs, interior):
-    """Flat index of neighbour ``k`` of cell ``p`` at ``(r, c)``, or -1 off the grid."""
-    if interior:
-        return p + offs[k]
-    rr = r + DR[k]
-    cc = c + DC[k]
-    if rr < 0 or rr >= rows or cc < 0 or cc >= cols:
-        return -1
-    return rr * cols + cc
-
-
 @njit(cache=True)
-def flood(zin, out, bits, outlet, has_outlet, eps):
-    """Priority-flood ``out`` (a float32 copy of ``zin``) in place.
+def flood_padded(zin, out, outlet, has_outlet, eps, buf, defer):
+    """Priority-flood ``zin`` into ``out`` (both 2-D float32; may be the same array).
 
-    ``zin`` and ``out`` are flat float32 arrays of ``rows * cols`` cells given as 2-D
-    views; ``bits`` is ``out`` viewed as uint32. ``outlet`` is a flat uint8 mask (used
-    when ``has_outlet``). ``eps`` >= 0 is the epsilon step in metres.
-
-    The flood is the improved Priority-Flood of Barnes et al. (2014) (cells raised in a
-    depression go through a plain FIFO instead of the heap) combined with the
-    slope-tracing of Zhou et al. (2016): a cell reached from a finalised cell whose
-    filled height it does not undercut is final at its own height, and is expanded at
-    once (depth first) without touching the heap. A slope cell that, once the sweep of the
-    current heap entry is over, still borders an unfinished cell not above it is a
-    possible spill point: it is queued again at its own height, and popping it floods
-    those cells as any popped cell does. Returns the number of heap pushes (for diagnostics).
+    Priority-flood as described in :func:`landforge.hydrology.fill.fill_depressions`
+    (improved Priority-Flood of Barnes et al. 2014 with the slope tracing of Zhou et
+    al. 2016; popped ties in insertion order), run on a copy
+    of the grid padded with a ring of finished cells, so neighbours need no bounds
+    checks. ``buf`` and ``defer`` are index buffers (int32 or int64) of at least
+    ``(rows + 2) * (cols + 2)`` slots; their dtype is the index type.
     """
-    rows, cols = out.shape
-    n = rows * cols
+    rows, cols = zin.shape
+    w = cols + 2
+    npad = (rows + 2) * w
     zi = zin.ravel()
-    z = out.ravel()
-    b = bits.ravel()
-    state = np.zeros(n, dtype=np.uint8)
-    offs = np.array([1, cols + 1, cols, cols - 1, -1, -cols - 1, -cols, -cols + 1], dtype=np.int64)
+    z = np.empty(npad, dtype=np.float32)
+    b = z.view(np.uint32)
+    state = np.empty(npad, dtype=np.uint8)
+    state[:w] = DONE
+    state[npad - w :] = DONE
+    nnan = 0
+    for r in range(rows):
+        src = r * cols
+        dst = (r + 1) * w + 1
+        state[dst - 1] = DONE
+        state[dst + cols] = DONE
+        z[dst - 1] = np.float32(0.0)
+        z[dst + cols] = np.float32(0.0)
+        for c in range(cols):
+            v = zi[src + c]
+            z[dst + c] = v
+            if v != v:
+                state[dst + c] = DONE
+                nnan += 1
+            else:
+                state[dst + c] = UNSEEN
+    z[:w] = np.float32(0.0)
+    z[npad - w :] = np.float32(0.0)
+    offs = np.array([1, w + 1, w, w - 1, -1, -w - 1, -w, -w + 1], dtype=np.int64)
     use_eps = eps > 0.0
     epsf = np.float32(eps)
 
-    hk = np.empty(4096, dtype=np.uint64)
-    hv = np.empty(4096, dtype=np.int64)
+    heap = np.empty(8192, dtype=np.uint64)
     hs = 0
     counter = np.uint64(0)
     pushes = 0
 
-    nnan = 0
-    for i in range(n):
-        if zi[i] != zi[i]:
-            state[i] = DONE
-            nnan += 1
     # seeds: domain edge, outlet mask, neighbours of no-data cells (in index order)
-    for i in range(n):
-        if state[i] != UNSEEN:
-            continue
-        r = i // cols
-        c = i - r * cols
-        seed = r == 0 or r == rows - 1 or c == 0 or c == cols - 1
-        if not seed and has_outlet and outlet[i]:
-            seed = True
-        if not seed and nnan > 0:
-            for k in range(8):
-                j = i + offs[k]
-                if zi[j] != zi[j]:
-                    seed = True
-                    break
-        if seed:
-            state[i] = QUEUED
-            key = (sortable_bits(b[i]) << np.uint64(32)) | (counter & _LOW32)
-            counter += np.uint64(1)
-            hk, hv, hs = heap_push(hk, hv, hs, key, i)
-            pushes += 1
+    scan_all = has_outlet or nnan > 0
+    for r in range(rows):
+        edge_row = r == 0 or r == rows - 1
+        for c in range(cols):
+            if not (edge_row or c == 0 or c == cols - 1 or scan_all):
+                continue
+            i = (r + 1) * w + c + 1
+            if state[i] != UNSEEN:
+                continue
+            seed = edge_row or c == 0 or c == cols - 1
+            if not seed and has_outlet and outlet[r * cols + c]:
+                seed = True
+            if not seed and nnan > 0:
+                for k in range(8):
+                    j = i + offs[k]
+                    if z[j] != z[j]:
+                        seed = True
+                        break
+            if seed:
+                state[i] = QUEUED
+                key = (sortable_bits(b[i]) << np.uint64(32)) | (counter & _LOW32)
+                counter += np.uint64(1)
+                heap, hs = heap4_push(heap, hs, key, i)
+                pushes += 1
 
-    # pit FIFO from the front of buf, trace stack from its back: every cell enters one of
-    # them at most once per heap entry's sweep, so n slots never overflow; same for defer
-    buf = np.empty(n, dtype=np.int64)
-    defer = np.empty(n, dtype=np.int64)
-    last = n - 1
+    last = npad - 1
     ts = 0
     ds = 0
 
     while hs > 0:
-        key, c0, hs = heap_pop(hk, hv, hs)
+        key, c0u, hs = heap4_pop(heap, hs)
+        c0 = np.int64(c0u)
         if state[c0] == DONE:
             continue  # a seed finalised before its turn
         state[c0] = DONE
         ph = 0
-        pt = 0
         buf[0] = c0
         pt = 1
         ds = 0
@@ -125,20 +122,14 @@ def flood(zin, out, bits, outlet, has_outlet, eps):
             ph += 1
             lvl = z[p]
             v = _step(lvl, epsf) if use_eps else lvl
-            pr = p // cols
-            pc = p - pr * cols
-            interior = pr > 0 and pr < rows - 1 and pc > 0 and pc < cols - 1
             for k in range(8):
-                j = _nb(p, k, pr, pc, rows, cols, offs, interior)
-                if j < 0:
-                    continue
+                j = p + offs[k]
                 s = state[j]
                 if s >= DONE:
                     continue
-                zj = zi[j]
+                zj = z[j]
                 if zj > lvl:
                     # slope cell: final at its own height; expand depth first
-                    z[j] = zj
                     state[j] = DONE
                     buf[last] = j
                     ts = 1
@@ -146,19 +137,13 @@ def flood(zin, out, bits, outlet, has_outlet, eps):
                         ts -= 1
                         m = buf[last - ts]
                         zm = z[m]
-                        mr = m // cols
-                        mc = m - mr * cols
-                        mint = mr > 0 and mr < rows - 1 and mc > 0 and mc < cols - 1
                         lower = False
                         for q in range(8):
-                            t = _nb(m, q, mr, mc, rows, cols, offs, mint)
-                            if t < 0:
-                                continue
+                            t = m + offs[q]
                             if state[t] >= DONE:
                                 continue
-                            zt = zi[t]
+                            zt = z[t]
                             if zt > zm or (zt == zm and not use_eps):
-                                z[t] = zt
                                 state[t] = DONE
                                 buf[last - ts] = t
                                 ts += 1
@@ -169,7 +154,7 @@ def flood(zin, out, bits, outlet, has_outlet, eps):
                             ds += 1
                 else:
                     # in the depression (or on the flat) drained through p: raise to v
-                    if s == QUEUED and z[j] <= v:
+                    if s == QUEUED and zj <= v:
                         continue
                     z[j] = v
                     state[j] = DONE
@@ -180,20 +165,23 @@ def flood(zin, out, bits, outlet, has_outlet, eps):
         for d in range(ds):
             m = defer[d]
             zm = z[m]
-            mr = m // cols
-            mc = m - mr * cols
-            mint = mr > 0 and mr < rows - 1 and mc > 0 and mc < cols - 1
             for q in range(8):
-                t = _nb(m, q, mr, mc, rows, cols, offs, mint)
-                if t < 0 or state[t] >= DONE:
+                t = m + offs[q]
+                if state[t] >= DONE:
                     continue
-                if zi[t] <= zm:
+                if z[t] <= zm:
                     state[m] = REOPEN
                     key = (sortable_bits(b[m]) << np.uint64(32)) | (counter & _LOW32)
                     counter += np.uint64(1)
-                    hk, hv, hs = heap_push(hk, hv, hs, key, m)
+                    heap, hs = heap4_push(heap, hs, key, m)
                     pushes += 1
                     break
+    o = out.ravel()
+    for r in range(rows):
+        src = (r + 1) * w + 1
+        dst = r * cols
+        for c in range(cols):
+            o[dst + c] = z[src + c]
     return pushes
 
 

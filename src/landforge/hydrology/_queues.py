@@ -99,3 +99,61 @@ def fifo_push(a, head, tail, val):
         tail = count
     a[tail] = val
     return a, head, tail + 1
+
+
+@njit(cache=True, inline="always")
+def heap4_push(h, size, key, val):
+    """Push ``(key, val)`` onto a 4-ary min-heap stored interleaved in the uint64 array
+    ``h`` (``h[2 i]`` key, ``h[2 i + 1]`` value); return ``(h, size)``.
+
+    With unique keys any min-heap pops the same sequence, so this is interchangeable
+    with :func:`heap_push` / :func:`heap_pop`.
+    """
+    if 2 * size + 2 > h.shape[0]:
+        h2 = np.empty(2 * h.shape[0], dtype=h.dtype)
+        h2[: 2 * size] = h[: 2 * size]
+        h = h2
+    i = size
+    while i > 0:
+        p = (i - 1) >> 2
+        if h[2 * p] <= key:
+            break
+        h[2 * i] = h[2 * p]
+        h[2 * i + 1] = h[2 * p + 1]
+        i = p
+    h[2 * i] = key
+    h[2 * i + 1] = np.uint64(val)
+    return h, size + 1
+
+
+@njit(cache=True, inline="always")
+def heap4_pop(h, size):
+    """Remove the smallest entry of a :func:`heap4_push` heap; return ``(key, val, size)``."""
+    top_k = h[0]
+    top_v = h[1]
+    size -= 1
+    if size > 0:
+        k = h[2 * size]
+        v = h[2 * size + 1]
+        i = 0
+        while True:
+            c = 4 * i + 1
+            if c >= size:
+                break
+            # smallest of the up to four children
+            best = c
+            bk = h[2 * c]
+            end = c + 4 if c + 4 <= size else size
+            for d in range(c + 1, end):
+                dk = h[2 * d]
+                if dk < bk:
+                    bk = dk
+                    best = d
+            if bk >= k:
+                break
+            h[2 * i] = bk
+            h[2 * i + 1] = h[2 * best + 1]
+            i = best
+        h[2 * i] = k
+        h[2 * i + 1] = v
+    return top_k, top_v, size

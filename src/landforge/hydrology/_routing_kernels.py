@@ -15,9 +15,9 @@ from numba import njit, prange
 from landforge.hydrology.directions import DC, DR
 
 _INV_SQRT2 = 1.0 / math.sqrt(2.0)
-_KIND_FLAT = np.uint8(1)
-_KIND_DRAINED = np.uint8(2)
-_KIND_LOW = np.uint8(3)
+_K_FLAT = np.uint8(1)  # no lower neighbour (interior, not an outlet)
+_K_LOW = np.uint8(2)  # not flat, same height as a neighbouring flat cell
+_K_HIGH = np.uint8(4)  # flat with a higher neighbour
 
 
 @njit(cache=True, inline="always")
@@ -28,19 +28,31 @@ def _offsets(cols):
 @njit(cache=True, parallel=True)
 def d8_steepest(z2, outlet, has_outlet, has_nan):
     """Steepest-descent receiver of every cell; -1 where an interior cell has no lower
-    neighbour (a flat cell or a pit). Returns ``(rcv, nflat)``."""
+    neighbour (a flat cell or a pit).
+
+    Returns ``(rcv, kind, nflat)``: ``kind`` is a uint8 per cell, ``_K_FLAT`` on the cells
+    with ``rcv == -1`` (``| _K_HIGH`` when one of their neighbours is higher), 0 elsewhere.
+    """
     rows, cols = z2.shape
     n = rows * cols
     z = z2.ravel()
     rcv = np.empty(n, dtype=np.int64)
+    kind = np.zeros(n, dtype=np.uint8)
     offs = _offsets(cols)
     counts = np.zeros(rows, dtype=np.int64)
     for r in prange(rows):
         cnt = 0
-        for c in range(cols):
-            i = r * cols + c
+        base = r * cols
+        if r == 0 or r == rows - 1:
+            for c in range(cols):
+                rcv[base + c] = base + c
+            continue
+        rcv[base] = base
+        rcv[base + cols - 1] = base + cols - 1
+        for c in range(1, cols - 1):
+            i = base + c
             zi = np.float64(z[i])
-            if r == 0 or r == rows - 1 or c == 0 or c == cols - 1 or zi != zi:
+            if zi != zi:
                 rcv[i] = i
                 continue
             if has_outlet and outlet[i]:
@@ -57,6 +69,7 @@ def d8_steepest(z2, outlet, has_outlet, has_nan):
                     rcv[i] = best
                     continue
             bs = 0.0
+            hi = False
             for k in range(8):
                 j = i + offs[k]
                 d = zi - np.float64(z[j])
@@ -65,181 +78,262 @@ def d8_steepest(z2, outlet, has_outlet, has_nan):
                 if d > bs:
                     bs = d
                     best = j
+                elif d < 0.0:
+                    hi = True
             if best < 0:
                 cnt += 1
+                kind[i] = _K_FLAT | _K_HIGH if hi else _K_FLAT
             rcv[i] = best
         counts[r] = cnt
-    return rcv, counts.sum()
+    return rcv, kind, counts.sum()
+
+
+@njit(cache=True, parallel=True)
+def _mark_low_edges(z2, kind):
+    """Mark ``_K_LOW`` the non-flat cells of the same height as a neighbouring flat cell."""
+    rows, cols = z2.shape
+    z = z2.ravel()
+    offs = _offsets(cols)
+    for r in prange(1, rows - 1):
+        base = r * cols
+        for c in range(1, cols - 1):
+            f = base + c
+            if not kind[f] & _K_FLAT:
+                continue
+            zf = z[f]
+            for k in range(8):
+                j = f + offs[k]  # flat cells are interior
+                if z[j] == zf and not kind[j] & _K_FLAT:
+                    kind[j] = _K_LOW
+
+
+@njit(cache=True, inline="always")
+def _find(parent, a):
+    while parent[a] != a:
+        parent[a] = parent[parent[a]]
+        a = parent[a]
+    return a
 
 
 @njit(cache=True)
-def flat_mask(z2, rcv, nflat):
-    """Barnes, Lehman & Mulla (2014) flat resolution on the cells with ``rcv == -1``.
-
-    Returns ``(flats, mask, kind)``: the flat cells, an int32 mask per cell (>= 2 on
-    drainable flat cells, 0 elsewhere) and a uint8 kind per cell (1 undrainable flat,
-    2 drainable flat, 3 low edge, 0 other).
-    """
-    rows, cols = z2.shape
-    n = rows * cols
-    z = z2.ravel()
+def _bfs_towards(z, kind, rows, cols, queue, nlow, tid, parent):
+    """Distance ``t`` (>= 1, ``tid[2 i]``) of each drainable flat cell from the low edges (seeded in
+    ``queue[:nlow]`` with ``t = -1``, ``tid[2 i + 1]`` = seed number), and the union-find
+    ``parent`` of the seeds joined by the flat they drain."""
     offs = _offsets(cols)
-    flats = np.empty(nflat, dtype=np.int64)
-    kind = np.zeros(n, dtype=np.uint8)
-    mask = np.zeros(n, dtype=np.int32)
-    nf = 0
-    for i in range(n):
-        if rcv[i] < 0:
-            flats[nf] = i
-            kind[i] = _KIND_FLAT
-            nf += 1
-    if nf == 0:
-        return flats, mask, kind
-    # low edges: cells with a receiver next to a flat cell of the same height
-    queue = np.empty(n if n < 2 * nf + 16 else 2 * nf + 16, dtype=np.int64)
-    nlow = 0
-    for a in range(nf):
-        f = flats[a]
-        zf = z[f]
-        for k in range(8):
-            j = f + offs[k]  # flat cells are interior
-            if kind[j] == 0 and z[j] == zf:
-                kind[j] = _KIND_LOW
-                if nlow >= queue.shape[0]:
-                    q2 = np.empty(2 * queue.shape[0], dtype=np.int64)
-                    q2[:nlow] = queue[:nlow]
-                    queue = q2
-                queue[nlow] = j
-                nlow += 1
-    if nlow == 0:
-        return flats, mask, kind
-    lows = queue[:nlow].copy()
-    if queue.shape[0] < nf + nlow:
-        queue = np.empty(nf + nlow, dtype=np.int64)
-    # label each drainable flat (equal-height flat and low-edge cells connected to a low edge)
-    labels = np.zeros(n, dtype=np.int32)
-    nlab = 0
-    for a in range(nlow):
-        s = lows[a]
-        if labels[s] != 0:
-            continue
-        nlab += 1
-        labels[s] = nlab
-        zs = z[s]
-        queue[0] = s
-        qt = 1
-        qh = 0
-        while qh < qt:
-            p = queue[qh]
-            qh += 1
-            pr = p // cols
-            pc = p - pr * cols
+    head = 0
+    tail = nlow
+    while head < tail:
+        p = queue[head]
+        head += 1
+        zp = z[p]
+        tp = tid[2 * p]
+        ip = tid[2 * p + 1]
+        if tp > 0:
+            lvl = tp + 1
             for k in range(8):
+                q = p + offs[k]  # flat cells are interior
+                if z[q] != zp:
+                    continue
+                # an equal neighbour of a flat cell is a flat cell or a low edge
+                tq = tid[2 * q]
+                if tq == 0:
+                    tid[2 * q] = lvl
+                    tid[2 * q + 1] = ip
+                    queue[tail] = q
+                    tail += 1
+                elif tid[2 * q + 1] != ip:
+                    ra = _find(parent, ip)
+                    rb = _find(parent, tid[2 * q + 1])
+                    if ra < rb:
+                        parent[rb] = ra
+                    elif rb < ra:
+                        parent[ra] = rb
+            continue
+        pr = p // cols
+        pc = p - pr * cols
+        interior = pr > 0 and pr < rows - 1 and pc > 0 and pc < cols - 1
+        for k in range(8):
+            if interior:
+                q = p + offs[k]
+            else:
                 rr = pr + DR[k]
                 cc = pc + DC[k]
                 if rr < 0 or rr >= rows or cc < 0 or cc >= cols:
                     continue
                 q = rr * cols + cc
-                if labels[q] == 0 and kind[q] != 0 and z[q] == zs:
-                    labels[q] = nlab
-                    queue[qt] = q
-                    qt += 1
-    height = np.zeros(nlab + 1, dtype=np.int32)
-    # away from higher terrain: BFS from the high edges of drainable flats
-    qt = 0
-    for a in range(nf):
-        f = flats[a]
-        if labels[f] == 0:
-            continue
-        zf = z[f]
-        for k in range(8):
-            if z[f + offs[k]] > zf:
-                mask[f] = 1
-                queue[qt] = f
-                qt += 1
-                break
-    qh = 0
-    level = 1
-    while qh < qt:
-        end = qt
-        while qh < end:
-            p = queue[qh]
-            qh += 1
-            if level > height[labels[p]]:
-                height[labels[p]] = level
-            zp = z[p]
-            for k in range(8):
-                q = p + offs[k]
-                if kind[q] == _KIND_FLAT and mask[q] == 0 and z[q] == zp:
-                    mask[q] = level + 1
-                    queue[qt] = q
-                    qt += 1
-        level += 1
-    # towards lower terrain: BFS from the low edges; combine the two gradients
-    for a in range(nlow):
-        queue[a] = lows[a]
-    qt = nlow
-    qh = 0
-    level = 1
-    while qh < qt:
-        end = qt
-        while qh < end:
-            p = queue[qh]
-            qh += 1
-            zp = z[p]
-            pr = p // cols
-            pc = p - pr * cols
-            interior = pr > 0 and pr < rows - 1 and pc > 0 and pc < cols - 1
-            for k in range(8):
-                if interior:
-                    q = p + offs[k]
-                else:
-                    rr = pr + DR[k]
-                    cc = pc + DC[k]
-                    if rr < 0 or rr >= rows or cc < 0 or cc >= cols:
-                        continue
-                    q = rr * cols + cc
-                if kind[q] == _KIND_FLAT and z[q] == zp:
-                    kind[q] = _KIND_DRAINED
-                    away = mask[q]
-                    if away > 0:
-                        mask[q] = 2 * level + (height[labels[q]] - away)
-                    else:
-                        mask[q] = 2 * level
-                    queue[qt] = q
-                    qt += 1
-        level += 1
-    for a in range(nf):
-        f = flats[a]
-        if kind[f] != _KIND_DRAINED:
-            mask[f] = 0
-    return flats, mask, kind
+            if z[q] != zp:
+                continue
+            kq = kind[q]
+            if kq & _K_FLAT:
+                if tid[2 * q] == 0:
+                    tid[2 * q] = 1
+                    tid[2 * q + 1] = ip
+                    queue[tail] = q
+                    tail += 1
+                    continue
+            elif kq != _K_LOW:
+                continue
+            if tid[2 * q + 1] != ip:
+                ra = _find(parent, ip)
+                rb = _find(parent, tid[2 * q + 1])
+                if ra < rb:
+                    parent[rb] = ra
+                elif rb < ra:
+                    parent[ra] = rb
 
 
 @njit(cache=True)
-def route_flats(z2, rcv, flats, mask, kind):
+def _bfs_away(z, cols, queue, nhigh, mask):
+    """Distance (>= 1, in ``mask``) of each flat cell from the high edges (seeded in
+    ``queue[:nhigh]`` with ``mask = 1``; low edges hold -1 so they are never entered)."""
+    offs = _offsets(cols)
+    head = 0
+    tail = nhigh
+    while head < tail:
+        p = queue[head]
+        head += 1
+        zp = z[p]
+        lvl = mask[p] + 1
+        for k in range(8):
+            q = p + offs[k]  # flat cells are interior
+            if z[q] == zp and mask[q] == 0:
+                mask[q] = lvl
+                queue[tail] = q
+                tail += 1
+
+
+@njit(cache=True, parallel=True)
+def _both_bfs(z, kind, rows, cols, qt, nlow, tid, parent, qa, nhigh, mask):
+    for w in prange(2):
+        if w == 0:
+            _bfs_towards(z, kind, rows, cols, qt, nlow, tid, parent)
+        else:
+            _bfs_away(z, cols, qa, nhigh, mask)
+
+
+@njit(cache=True)
+def _seeds(kind, nflat, t, ids, mask):
+    n = kind.shape[0]
+    qt = np.empty(n, dtype=np.int32)
+    qa = np.empty(nflat + 1, dtype=np.int32)
+    nlow = 0
+    nhigh = 0
+    for i in range(n):
+        kk = kind[i]
+        if kk == 0:
+            continue
+        if kk == _K_LOW:
+            qt[nlow] = i
+            t[i] = -1
+            ids[i] = nlow
+            mask[i] = -1
+            nlow += 1
+        elif kk & _K_HIGH:
+            qa[nhigh] = i
+            mask[i] = 1
+            nhigh += 1
+    return qt, nlow, qa, nhigh
+
+
+@njit(cache=True, parallel=True)
+def _combine(kind, rows, cols, t, ids, root, mask):
+    """Per drainable flat the largest distance from its high edges; then the final mask."""
+    nr = root.shape[0]
+    nch = 2
+    part = np.zeros((nch, nr), dtype=np.int32)
+    step = (rows + nch - 1) // nch
+    for w in prange(nch):
+        loc = part[w]
+        for r in range(w * step, min(rows, (w + 1) * step)):
+            for i in range(r * cols, (r + 1) * cols):
+                if kind[i] & _K_FLAT and t[i] > 0:
+                    g = root[ids[i]]
+                    if mask[i] > loc[g]:
+                        loc[g] = mask[i]
+    height = part[0]
+    for w in range(1, nch):
+        for g in range(nr):
+            if part[w, g] > height[g]:
+                height[g] = part[w, g]
+    for r in prange(rows):
+        for i in range(r * cols, (r + 1) * cols):
+            kk = kind[i]
+            if kk == 0:
+                continue
+            if kk == _K_LOW:
+                mask[i] = 0
+            elif t[i] > 0:
+                away = mask[i]
+                if away > 0:
+                    mask[i] = 2 * t[i] + (height[root[ids[i]]] - away)
+                else:
+                    mask[i] = 2 * t[i]
+            else:
+                mask[i] = 0
+
+
+def flat_mask(z2, kind, nflat):
+    """Barnes, Lehman & Mulla (2014) flat resolution on the cells marked ``_K_FLAT``.
+
+    Returns ``(mask, t)``: an int32 mask per cell (>= 2 on drainable flat cells, 0
+    elsewhere) and the int32 distance from the low edges (> 0 exactly on drainable flat
+    cells). ``kind`` gets its low edges marked.
+    """
+    rows, cols = z2.shape
+    n = rows * cols
+    mask = np.zeros(n, dtype=np.int32)
+    tid = np.zeros(2 * n, dtype=np.int32)  # distance from the low edges, seed number
+    t = tid[0::2]
+    ids = tid[1::2]
+    if nflat == 0:
+        return mask, t
+    z = z2.ravel()
+    _mark_low_edges(z2, kind)
+    qt, nlow, qa, nhigh = _seeds(kind, nflat, t, ids, mask)
+    if nlow == 0:
+        mask[...] = 0
+        return mask, t
+    parent = np.arange(nlow, dtype=np.int32)
+    _both_bfs(z, kind, rows, cols, qt, nlow, tid, parent, qa, nhigh, mask)
+    root = _roots(parent)
+    _combine(kind, rows, cols, t, ids, root, mask)
+    return mask, t
+
+
+@njit(cache=True)
+def _roots(parent):
+    root = np.empty_like(parent)
+    for i in range(parent.shape[0]):
+        root[i] = _find(parent, i)
+    return root
+
+
+@njit(cache=True, parallel=True)
+def route_flats(z2, rcv, kind, mask, t):
     """Give every flat cell a receiver: the equal-height neighbour with the lowest mask
     (low edges count as 0); undrainable flat cells become their own receivers."""
-    _rows, cols = z2.shape
+    rows, cols = z2.shape
     z = z2.ravel()
     offs = _offsets(cols)
-    for a in range(flats.shape[0]):
-        f = flats[a]
-        if kind[f] != _KIND_DRAINED:
-            rcv[f] = f
-            continue
-        zf = z[f]
-        best = f
-        bm = mask[f]
-        for k in range(8):
-            q = f + offs[k]
-            kq = kind[q]
-            if (kq in (_KIND_DRAINED, _KIND_LOW)) and z[q] == zf:
-                m = mask[q] if kq == _KIND_DRAINED else 0
-                if m < bm:
-                    bm = m
+    for r in prange(1, rows - 1):
+        for f in range(r * cols + 1, (r + 1) * cols - 1):
+            if not kind[f] & _K_FLAT:
+                continue
+            if t[f] <= 0:
+                rcv[f] = f
+                continue
+            zf = z[f]
+            best = f
+            bm = mask[f]
+            for k in range(8):
+                q = f + offs[k]
+                # equal neighbours of a drainable flat cell: drainable flat cells and
+                # low edges (mask 0)
+                if z[q] == zf and mask[q] < bm:
+                    bm = mask[q]
                     best = q
-        rcv[f] = best
+            rcv[f] = best
 
 
 @njit(cache=True)
@@ -287,6 +381,48 @@ def accumulate_chains(rcv, weights, has_weights, cell_area):
             nd[r] = -1
             c = r
     return acc, done
+
+
+@njit(cache=True)
+def accumulate_compact(rcv, weights, has_weights, cell_area):
+    """:func:`accumulate_chains` with int32 receivers and uint8 donor counts (same
+    order of additions, so the same result), checking the receivers' range on the way.
+
+    Returns ``(acc, done, status)``: status 0 on success, 1 if a receiver is out of
+    range, 2 if a cell has too many donors for this kernel (use the general one).
+    """
+    n = rcv.shape[0]
+    r32 = np.empty(n, dtype=np.int32)
+    nd = np.zeros(n, dtype=np.uint8)
+    acc = np.empty(n, dtype=np.float64)
+    for i in range(n):
+        r = rcv[i]
+        if r < 0 or r >= n:
+            return acc, 0, 1
+        r32[i] = r
+        if r != i:
+            if nd[r] == 254:
+                return acc, 0, 2
+            nd[r] += 1
+        acc[i] = weights[i] * cell_area if has_weights else cell_area
+    done = 0
+    for i in range(n):
+        if nd[i] != 0:
+            continue
+        nd[i] = 255
+        c = i
+        while True:
+            done += 1
+            r = r32[c]
+            if r == c:
+                break
+            acc[r] += acc[c]
+            nd[r] -= 1
+            if nd[r] != 0:
+                break
+            nd[r] = 255
+            c = r
+    return acc, done, 0
 
 
 @njit(cache=True)

@@ -12,7 +12,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from landforge.core.errors import ShapeError
-from landforge.hydrology._fill_kernels import flood, label_raised
+from landforge.hydrology._fill_kernels import flood_padded, label_raised
 from landforge.hydrology._validate import as_float32_grid, non_negative, outlet_mask, positive
 
 __all__ = ["fill_depressions", "find_depressions"]
@@ -109,25 +109,23 @@ def fill_depressions(
     omask, has_outlet = outlet_mask(outlets, z.shape)
 
     if out is None:
-        res = z.copy()
+        res = np.empty_like(z)  # the flood writes every cell
     else:
         if out.shape != z.shape or out.dtype != np.float32 or not out.flags.c_contiguous:
             raise ShapeError(
                 f"out must be a C-contiguous float32 array of shape {z.shape}; "
                 f"got {out.dtype} {out.shape}"
             )
-        if out is not z:
-            out[...] = z
         res = out
-    zin = z if res is not z else z.copy()
+    zin = z  # the flood reads a padded copy of zin first, so res may be zin itself
 
     if md is None and ma is None:
-        flood(zin, res, res.view(np.uint32), omask, has_outlet, float(eps))
+        _flood(zin, res, omask, has_outlet, eps)
         return res
 
     # 1. plain fill to find the depressions; 2. keep the big ones as lakes; 3. refill
     plain = zin.copy()
-    flood(zin, plain, plain.view(np.uint32), omask, has_outlet, 0.0)
+    _flood(zin, plain, omask, has_outlet, 0.0)
     labels, count, pits, depth, area = label_raised(zin, plain)
     del labels
     keep = np.zeros(count, dtype=bool)
@@ -145,8 +143,24 @@ def fill_depressions(
     if eps == 0.0 and not keep.any():
         res[...] = plain
         return res
-    flood(zin, res, res.view(np.uint32), omask, has_outlet, float(eps))
+    _flood(zin, res, omask, has_outlet, eps)
     return res
+
+
+def _flood(
+    zin: NDArray[np.float32],
+    out: NDArray[np.float32],
+    omask: NDArray[np.uint8],
+    has_outlet: bool,
+    eps: float,
+) -> int:
+    """Run the priority-flood kernel with int32 indices where the padded grid allows."""
+    rows, cols = zin.shape
+    npad = (rows + 2) * (cols + 2)
+    idx = np.int32 if npad < 2**31 - 1 else np.int64
+    buf = np.empty(npad, dtype=idx)
+    defer = np.empty(npad, dtype=idx)
+    return int(flood_padded(zin, out, omask, has_outlet, float(eps), buf, defer))
 
 
 def find_depressions(

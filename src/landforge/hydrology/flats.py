@@ -72,6 +72,6 @@ def resolve_flats(
     z = as_grid(filled, "filled")
     om, has_outlet = outlet_mask(outlets, z.shape)
     has_nan = bool(np.isnan(z).any())
-    rcv, nflat = d8_steepest(z, om, has_outlet, has_nan)
-    _flats, mask, _kind = flat_mask(z, rcv, nflat)
+    _rcv, kind, nflat = d8_steepest(z, om, has_outlet, has_nan)
+    mask, _t = flat_mask(z, kind, nflat)
     return mask.reshape(z.shape)

@@ -37,10 +37,10 @@ __all__ = [
 def _d8(z: NDArray[np.floating], outlets: object) -> NDArray[np.int64]:
     om, has_outlet = outlet_mask(outlets, z.shape)
     has_nan = bool(np.isnan(z).any())
-    rcv, nflat = k.d8_steepest(z, om, has_outlet, has_nan)
+    rcv, kind, nflat = k.d8_steepest(z, om, has_outlet, has_nan)
     if nflat:
-        flats, mask, kind = k.flat_mask(z, rcv, nflat)
-        k.route_flats(z, rcv, flats, mask, kind)
+        mask, t = k.flat_mask(z, kind, nflat)
+        k.route_flats(z, rcv, kind, mask, t)
     return rcv
 
 
@@ -115,12 +115,18 @@ def d8_codes(
     return receivers_to_codes(d8_receivers(z, cell_size=cell_size, outlets=outlets), z.shape)
 
 
-def _check_receivers(receivers: object) -> NDArray[np.int64]:
+def _as_receivers(receivers: object) -> NDArray[np.int64]:
+    """Flat int64 receivers, not range-checked (the kernels check)."""
     rcv = np.ascontiguousarray(np.asarray(receivers), dtype=np.int64)
     if rcv.ndim != 1 or rcv.size == 0:
         rcv = rcv.ravel()
         if rcv.size == 0:
             raise ShapeError("receivers must be a non-empty array of flat indices")
+    return rcv
+
+
+def _check_receivers(receivers: object) -> NDArray[np.int64]:
+    rcv = _as_receivers(receivers)
     if rcv.min() < 0 or rcv.max() >= rcv.size:
         raise ValueError(f"receivers must be flat indices in [0, {rcv.size}); got out-of-range")
     return rcv
@@ -206,13 +212,25 @@ def flow_accumulation(
     [100.0, 200.0, 400.0, 100.0]
     """
     area = positive("cell_area", cell_area)
-    rcv = _check_receivers(receivers)
+    rcv = _as_receivers(receivers) if stack is None else _check_receivers(receivers)
     n = rcv.size
     if shape is not None and int(np.prod(shape)) != n:
+        _check_receivers(rcv)  # a range error comes first
         raise ShapeError(f"shape {tuple(shape)} does not hold {n} cells")
-    w, has_w = _weights(weights, n)
+    try:
+        w, has_w = _weights(weights, n)
+    except ShapeError:
+        _check_receivers(rcv)
+        raise
     if stack is None:
-        acc, done = k.accumulate_chains(rcv, w, has_w, area)
+        status = 2
+        if n < 2**31 - 1:
+            acc, done, status = k.accumulate_compact(rcv, w, has_w, area)
+            if status == 1:
+                _check_receivers(rcv)  # raises the out-of-range error
+        if status == 2:
+            _check_receivers(rcv)
+            acc, done = k.accumulate_chains(rcv, w, has_w, area)
         if done != n:
             raise ValueError(f"receivers contain a cycle: {n - done} cells never drain")
     else:
