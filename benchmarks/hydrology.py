@@ -123,7 +123,7 @@ def best(run: Run, repeat: int, warm: bool) -> tuple[float, Steps]:
 
 def make_landforge(z: NDArray[np.float32], cell: float) -> Run:
     from landforge.hydrology.fill import fill_depressions
-    from landforge.hydrology.routing import d8_receivers, flow_accumulation, topological_order
+    from landforge.hydrology.routing import d8_receivers, flow_accumulation
 
     def run() -> Steps:
         clock = Clock()
@@ -131,10 +131,8 @@ def make_landforge(z: NDArray[np.float32], cell: float) -> Run:
             filled = fill_depressions(z, cell_size=cell)
         with clock("d8"):
             rcv = d8_receivers(filled, cell_size=cell)
-        with clock("order"):
-            stack = topological_order(rcv)
-        with clock("accum"):
-            flow_accumulation(rcv, stack=stack, cell_area=cell * cell, shape=z.shape)
+        with clock("accum"):  # orders the cells itself, from donor counts
+            flow_accumulation(rcv, cell_area=cell * cell, shape=z.shape)
         return clock.steps
 
     return run
@@ -278,8 +276,8 @@ TOOLS = [
         "landforge",
         make_landforge,
         True,
-        "fill_depressions (priority flood, no epsilon) + d8_receivers + topological_order "
-        "+ flow_accumulation",
+        "fill_depressions (priority flood, no epsilon) + d8_receivers + flow_accumulation "
+        "(which orders the cells itself from donor counts)",
     ),
     Tool(
         "richdem",
