@@ -231,9 +231,23 @@ class WorleyNoise(_NoiseStage):
     kernel = staticmethod(g.worley)
 
 
+@dataclass(frozen=True, kw_only=True)
+class _FractalStage(_NoiseStage):
+    """Parameters shared by the fractal sums (fBm, billow, ridged, hybrid, warp)."""
+
+    coordinate_based = True
+    basis: BasisParam = Basis.PERLIN
+    wavelength: Wavelength = 2000.0
+    amplitude: Amplitude = 500.0
+    offset: Offset = 0.0
+    octaves: Octaves = 8
+    lacunarity: Lacunarity = 2.0
+    period: Period = 0.0
+
+
 @register_stage("noise.fbm")
 @dataclass(frozen=True, kw_only=True)
-class FbmNoise(_NoiseStage):
+class FbmNoise(_FractalStage):
     """Fractional Brownian motion: a normalised sum of octaves of a basis noise.
 
     Parameters
@@ -251,22 +265,14 @@ class FbmNoise(_NoiseStage):
     True
     """
 
-    coordinate_based = True
-    basis: BasisParam = Basis.PERLIN
-    wavelength: Wavelength = 2000.0
-    amplitude: Amplitude = 500.0
-    offset: Offset = 0.0
-    octaves: Octaves = 8
-    lacunarity: Lacunarity = 2.0
     gain: Gain = 0.5
-    period: Period = 0.0
 
     kernel = staticmethod(g.fbm)
 
 
 @register_stage("noise.billow")
 @dataclass(frozen=True, kw_only=True)
-class BillowNoise(_NoiseStage):
+class BillowNoise(_FractalStage):
     """Billow noise: fBm of ``2|basis| - 1``, rounded hills with creased valleys.
 
     Parameters
@@ -284,22 +290,14 @@ class BillowNoise(_NoiseStage):
     (16, 16)
     """
 
-    coordinate_based = True
-    basis: BasisParam = Basis.PERLIN
-    wavelength: Wavelength = 2000.0
-    amplitude: Amplitude = 500.0
-    offset: Offset = 0.0
-    octaves: Octaves = 8
-    lacunarity: Lacunarity = 2.0
     gain: Gain = 0.5
-    period: Period = 0.0
 
     kernel = staticmethod(g.billow)
 
 
 @register_stage("noise.ridged")
 @dataclass(frozen=True, kw_only=True)
-class RidgedMultifractal(_NoiseStage):
+class RidgedMultifractal(_FractalStage):
     """Musgrave's ridged multifractal: sharp ridge lines, smooth lowlands.
 
     Parameters
@@ -318,13 +316,6 @@ class RidgedMultifractal(_NoiseStage):
     True
     """
 
-    coordinate_based = True
-    basis: BasisParam = Basis.PERLIN
-    wavelength: Wavelength = 2000.0
-    amplitude: Amplitude = 500.0
-    offset: Offset = 0.0
-    octaves: Octaves = 8
-    lacunarity: Lacunarity = 2.0
     h: Annotated[
         float,
         Param("Spectral exponent H: octave o is weighted lacunarity^(-o H).", unit="1", ge=0, le=2),
@@ -335,14 +326,13 @@ class RidgedMultifractal(_NoiseStage):
     ridge_gain: Annotated[
         float, Param("Feedback gain of the octave weights.", unit="1", ge=0, le=8)
     ] = 2.0
-    period: Period = 0.0
 
     kernel = staticmethod(g.ridged)
 
 
 @register_stage("noise.hybrid")
 @dataclass(frozen=True, kw_only=True)
-class HybridMultifractal(_NoiseStage):
+class HybridMultifractal(_FractalStage):
     """Musgrave's hybrid multifractal: smooth valleys, increasingly rough peaks.
 
     Parameters
@@ -360,13 +350,6 @@ class HybridMultifractal(_NoiseStage):
     True
     """
 
-    coordinate_based = True
-    basis: BasisParam = Basis.PERLIN
-    wavelength: Wavelength = 2000.0
-    amplitude: Amplitude = 500.0
-    offset: Offset = 0.0
-    octaves: Octaves = 8
-    lacunarity: Lacunarity = 2.0
     h: Annotated[
         float,
         Param("Spectral exponent H: octave o is weighted lacunarity^(-o H).", unit="1", ge=0, le=2),
@@ -374,14 +357,13 @@ class HybridMultifractal(_NoiseStage):
     hybrid_offset: Annotated[
         float, Param("Offset added to the basis before multiplying.", unit="1", ge=0, le=1)
     ] = 0.7
-    period: Period = 0.0
 
     kernel = staticmethod(g.hybrid)
 
 
 @register_stage("noise.warp")
 @dataclass(frozen=True, kw_only=True)
-class WarpedNoise(_NoiseStage):
+class WarpedNoise(_FractalStage):
     """Domain-warped fBm: the fBm's coordinates are displaced by two other fBm fields.
 
     Parameters
@@ -400,13 +382,6 @@ class WarpedNoise(_NoiseStage):
     (16, 16)
     """
 
-    coordinate_based = True
-    basis: BasisParam = Basis.PERLIN
-    wavelength: Wavelength = 2000.0
-    amplitude: Amplitude = 500.0
-    offset: Offset = 0.0
-    octaves: Octaves = 8
-    lacunarity: Lacunarity = 2.0
     gain: Gain = 0.5
     warp_strength: Annotated[
         float, Param("Largest displacement of the coordinates.", unit="m", ge=0, le=1e7)
@@ -415,7 +390,6 @@ class WarpedNoise(_NoiseStage):
         float, Param("First-octave wavelength of the warp fields.", unit="m", gt=0, le=1e7)
     ] = 4000.0
     warp_octaves: Annotated[int, Param("Octaves of the warp fields.", ge=1, le=16)] = 4
-    period: Period = 0.0
 
     kernel = staticmethod(g.warp)
 
