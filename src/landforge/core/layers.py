@@ -48,6 +48,10 @@ _SPECS = [
     LayerSpec("temperature", "degC", "Mean annual temperature."),
     LayerSpec("biome", "1", "Biome class code."),
     LayerSpec("mask", "1", "Generic weight mask, usually 0 to 1."),
+    LayerSpec("uplift", "m/yr", "Rock uplift rate."),
+    LayerSpec("erodibility", "1", "Stream-power erodibility K (units depend on m)."),
+    LayerSpec("erosion_amount", "m", "Height removed by an erosion stage."),
+    LayerSpec("deposition_amount", "m", "Height deposited by an erosion stage."),
     LayerSpec("detail", "m", "Secondary height field to be combined with elevation."),
 ]
 

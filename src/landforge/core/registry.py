@@ -33,6 +33,7 @@ _BUILTIN_MODULES = (
     "landforge.ops.stages",
     "landforge.io.stages",
     "landforge.hydrology.stages",
+    "landforge.erosion.stages",
 )
 
 

@@ -1,0 +1,1 @@
+"""Erosion: thermal, droplet hydraulic, stream-power fluvial, hillslope diffusion."""

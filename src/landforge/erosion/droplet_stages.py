@@ -1,0 +1,3 @@
+"""droplet_stages (being written)."""
+
+__all__: list[str] = []

@@ -1,0 +1,3 @@
+"""fluvial_stages (being written)."""
+
+__all__: list[str] = []

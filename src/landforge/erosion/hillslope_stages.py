@@ -1,0 +1,3 @@
+"""hillslope_stages (being written)."""
+
+__all__: list[str] = []
