@@ -1,3 +1,153 @@
-"""fluvial_stages (being written)."""
+"""Stage ``erosion.fluvial``: stream-power landscape evolution (fastscape-style)."""
 
-__all__: list[str] = []
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import StrEnum
+from typing import Annotated
+
+import numpy as np
+
+from landforge.core.errors import LayerError, ParameterError
+from landforge.core.layers import check_layer_name
+from landforge.core.registry import register_stage
+from landforge.core.stage import Context, Intent, LayerUse, Param, Stage
+from landforge.core.terrain import Terrain
+from landforge.erosion.fluvial import erode_fluvial
+
+__all__ = ["FluvialBoundary", "FluvialErosion"]
+
+
+class FluvialBoundary(StrEnum):
+    """Base level of ``erosion.fluvial``."""
+
+    EDGES = "edges"
+    SEA = "sea"
+
+
+@register_stage("erosion.fluvial")
+@dataclass(frozen=True, kw_only=True)
+class FluvialErosion(Stage):
+    """Evolve the terrain under uplift, stream-power incision and hillslope diffusion.
+
+    Wraps :func:`~landforge.erosion.fluvial.erode_fluvial`: ``dz/dt = U - K A^m S^n +
+    D laplacian(z)`` solved implicitly (Braun & Willett 2013) on D8 routing, over
+    ``ceil(duration / dt)`` steps. The domain edge is base level; with
+    ``boundary = "sea"`` every cell at or below ``sea_level`` is too. ``uplift_layer``
+    and ``erodibility_layer`` name optional per-cell layers replacing the constants.
+    ``erosion_amount`` / ``deposition_amount`` are the net lowering / raising against
+    the input plus uplift.
+
+    Examples
+    --------
+    >>> from landforge.core import Context, Terrain
+    >>> z = np.add.outer(np.zeros(8), np.linspace(0, 10, 8)).astype(np.float32)
+    >>> t = Terrain.empty((8, 8), cell_size=100.0).with_layers(elevation=z)
+    >>> out = FluvialErosion(duration=1e5, dt=1e4).apply(t, Context.for_step(0, "f"))
+    >>> out["elevation"].dtype, bool((out["erosion_amount"] >= 0).all())
+    (dtype('float32'), True)
+    """
+
+    uses = (
+        LayerUse("elevation", Intent.READWRITE, "Heights, evolved."),
+        LayerUse("erosion_amount", Intent.WRITE, "Net lowering against input plus uplift."),
+        LayerUse("deposition_amount", Intent.WRITE, "Net raising against input plus uplift."),
+    )
+
+    uplift: Annotated[float, Param("Rock uplift rate U.", unit="m/yr", ge=0, le=1)] = 1e-3
+    erodibility: Annotated[
+        float, Param("Stream-power coefficient K.", unit="m^(1-2m)/yr", ge=0, le=1)
+    ] = 2e-5
+    m: Annotated[float, Param("Drainage-area exponent m.", unit="1", gt=0, le=2)] = 0.45
+    n: Annotated[float, Param("Slope exponent n.", unit="1", gt=0, le=4)] = 1.0
+    diffusivity: Annotated[float, Param("Hillslope diffusivity D.", unit="m2/yr", ge=0, le=1e4)] = (
+        0.0
+    )
+    dt: Annotated[float, Param("Time step.", unit="yr", gt=0, le=1e8)] = 1e4
+    duration: Annotated[float, Param("Time simulated.", unit="yr", gt=0, le=1e10)] = 1e6
+    boundary: Annotated[
+        FluvialBoundary, Param("Base level: edges, or edges plus the sea below sea_level.")
+    ] = FluvialBoundary.EDGES
+    sea_level: Annotated[
+        float, Param("Sea height, used when boundary is sea.", unit="m", ge=-1e5, le=1e5)
+    ] = 0.0
+    uplift_layer: Annotated[str, Param("Layer of per-cell uplift (empty = constant).")] = ""
+    erodibility_layer: Annotated[
+        str, Param("Layer of per-cell erodibility (empty = constant).")
+    ] = ""
+
+    def check(self) -> None:
+        """Reject layer names that are not snake_case and more than 10^6 steps."""
+        for key in ("uplift_layer", "erodibility_layer"):
+            name = getattr(self, key)
+            if name:
+                try:
+                    check_layer_name(name)
+                except ValueError:
+                    raise ParameterError(
+                        f"layer name {name!r} is not snake_case", key=key
+                    ) from None
+        if self.steps() > 1_000_000:
+            raise ParameterError(
+                f"duration / dt gives {self.steps()} steps; at most 1000000", key="dt"
+            )
+
+    def steps(self) -> int:
+        """Number of time steps, ``ceil(duration / dt)``."""
+        return max(1, math.ceil(self.duration / self.dt - 1e-9))
+
+    def layer_uses(self) -> tuple[LayerUse, ...]:
+        """The class contract plus the named uplift / erodibility layers."""
+        extra = []
+        if self.uplift_layer:
+            extra.append(LayerUse(self.uplift_layer, Intent.READ, "Uplift rate in m/yr."))
+        if self.erodibility_layer:
+            extra.append(LayerUse(self.erodibility_layer, Intent.READ, "Erodibility K."))
+        return (*type(self).uses, *extra)
+
+    def _layer(self, terrain: Terrain, name: str, what: str) -> np.ndarray:
+        if name not in terrain:
+            raise LayerError(f"{what} layer {name!r} is missing")
+        a = terrain[name]
+        if a.shape != terrain.shape:
+            raise LayerError(f"{what} layer {name!r} has shape {a.shape}; need {terrain.shape}")
+        if not np.isfinite(a).all() or (a < 0).any():
+            raise LayerError(f"{what} layer {name!r} must hold finite values >= 0")
+        return a
+
+    def apply(self, terrain: Terrain, ctx: Context) -> Terrain:
+        """Return the terrain with the evolved ``elevation`` and the amounts written."""
+        self.check()
+        z = terrain["elevation"]
+        u = self._layer(terrain, self.uplift_layer, "uplift") if self.uplift_layer else self.uplift
+        kk = (
+            self._layer(terrain, self.erodibility_layer, "erodibility")
+            if self.erodibility_layer
+            else self.erodibility
+        )
+        sea = self.sea_level if self.boundary is FluvialBoundary.SEA else None
+        nsteps = self.steps()
+        res = erode_fluvial(
+            z,
+            cell_size=terrain.domain.cell_size,
+            uplift=u,
+            erodibility=kk,
+            m=self.m,
+            n=self.n,
+            diffusivity=self.diffusivity,
+            dt=self.duration / nsteps,
+            steps=nsteps,
+            sea_level=sea,
+            progress=ctx.progress,
+        )
+        out = terrain.with_layers(
+            elevation=res.elevation,
+            erosion_amount=res.erosion_amount,
+            deposition_amount=res.deposition_amount,
+        )
+        return out.with_history(
+            f"erosion.fluvial: {res.steps} steps of {self.duration / nsteps:g} yr, "
+            f"{res.diffusion_substeps} implicit diffusion steps (no substeps needed), "
+            f"{res.fills} depression fills, max {res.newton_iterations} Newton iterations"
+        )

@@ -1,0 +1,303 @@
+"""Stream-power fluvial erosion: ``dz/dt = U - K A^m S^n + D laplacian(z)``.
+
+:func:`erode_fluvial` is the landscape-evolution solver of fastscape (Braun & Willett
+2013) on a raster: each time step applies uplift, routes flow on the current surface
+(D8, depressions resolved through the hydrology kernels), solves the stream-power law
+implicitly along the receiver stack (O(n), unconditionally stable) and diffuses the
+hillslopes with an alternating-direction implicit step (also unconditionally stable).
+
+References
+----------
+Braun, J. & Willett, S. D. (2013). A very efficient O(n), implicit and parallel method
+to solve the stream power equation governing fluvial incision and landscape
+evolution. *Geomorphology* 180-181, 170-179.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from landforge.core.errors import LayerError, ParameterError, ShapeError
+from landforge.erosion import _fluvial_kernels as k
+from landforge.hydrology.fill import fill_depressions
+from landforge.hydrology.routing import d8_receivers, flow_accumulation, topological_order
+
+__all__ = ["FILL_EPSILON", "FluvialResult", "erode_fluvial"]
+
+FILL_EPSILON = 1e-6
+"""Rise per cell (m) of the filled surface that water is routed over in depressions
+(one float32 step where that is finer than float32 holds at the height)."""
+
+
+@dataclass(frozen=True, eq=False)
+class FluvialResult:
+    """What :func:`erode_fluvial` returns.
+
+    Attributes
+    ----------
+    elevation : (rows, cols) float32
+        Heights after the run.
+    erosion_amount, deposition_amount : (rows, cols) float32
+        Net lowering / raising (>= 0, one of them 0 in each cell) against the input
+        *plus the uplift the cell received*, i.e. what erosion and diffusion did.
+        With no uplift it is plainly the change against the input.
+    steps : int
+        Time steps run.
+    diffusion_substeps : int
+        Implicit diffusion steps run (one per time step when ``diffusivity > 0``: the
+        scheme is unconditionally stable, so no sub-stepping is needed).
+    fills : int
+        Time steps whose surface had undrained pits, so a full depression fill was
+        needed before routing (the others routed on the surface directly).
+    newton_iterations : int
+        Most Newton iterations one cell needed in one step (0 for ``n == 1``).
+    """
+
+    elevation: NDArray[np.float32]
+    erosion_amount: NDArray[np.float32]
+    deposition_amount: NDArray[np.float32]
+    steps: int
+    diffusion_substeps: int
+    fills: int
+    newton_iterations: int
+
+
+def _number(key: str, v: object, *, lo: float = 0.0, strict: bool = False) -> float:
+    try:
+        x = float(v)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ParameterError(f"must be a number; got {v!r}", key=key) from None
+    bad = not math.isfinite(x) or (x <= lo if strict else x < lo)
+    if bad:
+        op = ">" if strict else ">="
+        raise ParameterError(f"must be a finite number {op} {lo:g}; got {v!r}", key=key)
+    return x
+
+
+def _field(
+    key: str, v: ArrayLike, shape: tuple[int, int]
+) -> tuple[float, NDArray[np.float64], bool]:
+    """(scalar, flat array, is_array) for a parameter that is a number or a grid."""
+    a = np.asarray(v)
+    if a.ndim == 0:
+        return _number(key, a.item()), np.zeros(1), False
+    if a.shape != shape:
+        raise ShapeError(f"{key} has shape {a.shape}; expected a number or the grid {shape}")
+    a = np.ascontiguousarray(a, dtype=np.float64).ravel()
+    if not np.isfinite(a).all() or (a < 0).any():
+        raise ParameterError("must hold finite values >= 0", key=key)
+    return 0.0, a, True
+
+
+def erode_fluvial(
+    elevation: ArrayLike,
+    *,
+    cell_size: float,
+    erodibility: float | ArrayLike,
+    dt: float,
+    steps: int,
+    uplift: float | ArrayLike = 0.0,
+    m: float = 0.45,
+    n: float = 1.0,
+    diffusivity: float = 0.0,
+    boundary: str | ArrayLike = "edges",
+    sea_level: float | None = None,
+    deposition: float = 0.0,
+    tolerance: float = 1e-6,
+    out: NDArray[np.float32] | None = None,
+    progress: Callable[[float], object] | None = None,
+) -> FluvialResult:
+    """Evolve a height field under uplift, stream-power incision and diffusion.
+
+    Solves ``dz/dt = U - K A^m S^n + D laplacian(z)`` with ``A`` the D8 drainage area
+    (m², the cell itself included) and ``S`` the slope to the D8 receiver. Each of the
+    ``steps`` time steps of ``dt`` years:
+
+    1. *Routing*: D8 receivers of the current surface
+       (:func:`~landforge.hydrology.routing.d8_receivers`, flats resolved). If some
+       cell is left undrained (a closed depression), the surface is filled first
+       (:func:`~landforge.hydrology.fill.fill_depressions` with ``epsilon =``
+       :data:`FILL_EPSILON`) and the receivers are taken on the filled surface, so
+       water passes through lakes and over their spill point (the fastscape
+       choice: route on the filled surface, erode the real one). After a step with
+       depressions the next one fills at once (skipping the test routing), until a
+       fill raises nothing. Cells of a lake
+       floor, not above their receiver, are not eroded, so lakes fill by uplift and
+       diffusion until their outlet is cut down. Then
+       :func:`~landforge.hydrology.routing.topological_order` and
+       :func:`~landforge.hydrology.routing.flow_accumulation`.
+    2. *Uplift and stream power*, implicit (Braun & Willett 2013), receivers first,
+       on every cell that is not base level:
+       ``z_i = (z_i + U dt + F z_r) / (1 + F)``, ``F = K dt A^m / L`` for ``n = 1``; for
+       other ``n``, Newton iterations on ``h + F h^n = h0`` (``h = z_i - z_r``,
+       ``F = K dt A^m / L^n``) kept in ``(0, h0]``. Unconditionally stable; a cell
+       never drops below its receiver.
+    3. *Diffusion* (``D > 0``): one backward-Euler step split by direction,
+       ``(1 - g dxx)(1 - g dyy) z' = z`` with ``g = D dt / dx^2``: two tridiagonal
+       sweeps (rows, then columns), unconditionally stable and monotone, base-level
+       cells fixed. (fastscapelib uses Peaceman-Rachford ADI, second order but
+       oscillating for large ``g``, which creates pits; this one does not.)
+
+    Parameters
+    ----------
+    elevation : (rows, cols) array of float
+        Initial heights in metres, finite, at least 3 x 3. Never modified.
+    cell_size : float
+        Cell edge in metres (> 0).
+    erodibility : float or (rows, cols) array
+        Stream-power coefficient ``K`` (>= 0), in ``m^(1-2m) / yr`` for ``n = 1``.
+    dt : float
+        Time step in years (> 0). Any size is stable; accuracy needs the erosion
+        wave to travel a few cells per step at most.
+    steps : int
+        Number of time steps (>= 0).
+    uplift : float or (rows, cols) array, optional
+        Rock uplift rate ``U`` in m/yr (>= 0).
+    m, n : float, optional
+        Drainage-area and slope exponents (``m >= 0``, ``n > 0``).
+    diffusivity : float, optional
+        Hillslope diffusivity ``D`` in m²/yr (>= 0).
+    boundary : "edges" or (rows, cols) array of bool, optional
+        Base-level cells, held fixed. The domain edge always is (the hydrology
+        kernels drain every edge cell out of the domain); a mask adds interior
+        base-level cells (e.g. a river mouth or a lake kept open).
+    sea_level : float, optional
+        If given, every cell at or below it (on the surface of each step) is base
+        level too: the sea is neither uplifted nor eroded, and land cut down to
+        sea level joins it.
+    deposition : float, optional
+        Yuan et al. (2019) deposition coefficient ``G``. Only 0 is implemented.
+    tolerance : float, optional
+        Relative tolerance of the Newton iterations (``n != 1``).
+    out : (rows, cols) float32 array, optional
+        Where to write the final elevation.
+    progress : callable, optional
+        Called as ``progress(fraction)`` about every 1 % of the steps.
+
+    Returns
+    -------
+    FluvialResult
+
+    Raises
+    ------
+    ShapeError
+        If ``elevation`` is not 2-D of at least 3 x 3, or an array parameter or
+        ``out`` does not match it.
+    LayerError
+        If ``elevation`` holds a value that is not finite.
+    ParameterError
+        For a value out of range (naming it), and for ``deposition != 0``.
+
+    Examples
+    --------
+    A tilted block under uplift reaches the stream-power steady state, where
+    ``S = (U / K)^(1/n) A^(-m/n)`` on every cell:
+
+    >>> z0 = np.add.outer(np.zeros(16), np.linspace(0, 1, 16)).astype(np.float32)
+    >>> r = erode_fluvial(z0, cell_size=100.0, uplift=1e-3, erodibility=1e-4,
+    ...                   dt=1e4, steps=200)
+    >>> r.elevation.dtype, r.steps, bool((r.elevation[0] == z0[0]).all())
+    (dtype('float32'), 200, True)
+    >>> bool(r.elevation.max() > z0.max())
+    True
+    """
+    z_in = np.asarray(elevation)
+    if z_in.ndim != 2 or min(z_in.shape) < 3:
+        raise ShapeError(f"elevation must be a 2-D array of at least 3 x 3; got {z_in.shape}")
+    shape: tuple[int, int] = (int(z_in.shape[0]), int(z_in.shape[1]))
+    rows, cols = shape
+    size = rows * cols
+    z0 = np.ascontiguousarray(z_in, dtype=np.float64).ravel()
+    if not np.isfinite(z0).all():
+        raise LayerError("elevation holds a value that is not finite (NaN or inf)")
+    cs = _number("cell_size", cell_size, strict=True)
+    dtv = _number("dt", dt, strict=True)
+    if isinstance(steps, bool) or int(steps) != steps or steps < 0:
+        raise ParameterError(f"must be an integer >= 0; got {steps!r}", key="steps")
+    nsteps = int(steps)
+    mv = _number("m", m)
+    nv = _number("n", n, strict=True)
+    dv = _number("diffusivity", diffusivity)
+    tol = _number("tolerance", tolerance, strict=True)
+    if _number("deposition", deposition) != 0.0:
+        raise ParameterError(
+            "deposition (Yuan et al. 2019) is not implemented yet; use 0", key="deposition"
+        )
+    u_s, u_a, has_u = _field("uplift", uplift, shape)
+    k_s, k_a, has_k = _field("erodibility", erodibility, shape)
+    if isinstance(boundary, str):
+        if boundary != "edges":
+            raise ParameterError(
+                f"must be 'edges' or a boolean mask; got {boundary!r}", key="boundary"
+            )
+        fixed = np.zeros(size, dtype=np.uint8)
+    else:
+        bm = np.asarray(boundary)
+        if bm.shape != shape:
+            raise ShapeError(f"boundary mask has shape {bm.shape}; expected {shape}")
+        fixed = np.ascontiguousarray(bm.astype(bool).ravel()).view(np.uint8)
+    use_sea = sea_level is not None
+    sea = _number("sea_level", sea_level, lo=-math.inf) if use_sea else 0.0
+    if out is not None and (
+        out.shape != shape or out.dtype != np.float32 or not out.flags.c_contiguous
+    ):
+        raise ShapeError(f"out must be a C-contiguous float32 array of shape {shape}")
+
+    z = z0.copy()
+    z2 = z.reshape(shape)
+    raised = np.zeros(size)
+    base = np.empty(size, dtype=np.uint8)
+    base2 = base.view(np.bool_).reshape(shape)
+    fill_buf = np.empty(shape, dtype=np.float32)
+    fac = np.empty(size)
+    scratch1 = np.empty(size)
+    scratch2 = np.empty(size)
+    cell_area = cs * cs
+    g_diff = dv * dtv / (cs * cs)
+    fills = 0
+    lakes = False
+    newton = 0
+    every = max(1, nsteps // 100)
+    k.base_mask(z, fixed, use_sea, sea, rows, cols, base)
+    for s in range(nsteps):
+        if use_sea and s:
+            k.base_mask(z, fixed, use_sea, sea, rows, cols, base)
+        if lakes:  # the last step had depressions: fill straight away
+            fill_depressions(z2, epsilon=FILL_EPSILON, outlets=base2, out=fill_buf)
+            fills += 1
+            lakes = k.any_raised(fill_buf.reshape(-1), z)
+            rcv = d8_receivers(fill_buf if lakes else z2, outlets=base2)
+        else:
+            rcv = d8_receivers(z2, outlets=base2)
+            if k.count_pits(rcv, base):
+                fill_depressions(z2, epsilon=FILL_EPSILON, outlets=base2, out=fill_buf)
+                fills += 1
+                lakes = True
+                rcv = d8_receivers(fill_buf, outlets=base2)
+        stack = topological_order(rcv)
+        area = flow_accumulation(rcv, stack=stack, cell_area=cell_area)
+        k.spl_factor(area, rcv, k_a, k_s, has_k, mv, nv, dtv, cs, cols, fac)
+        it = k.stream_power(z, rcv, stack, fac, base, u_a, u_s, has_u, dtv, raised, nv, tol)
+        newton = max(newton, int(it))
+        if g_diff > 0.0:
+            k.diffuse_implicit(z, base, rows, cols, g_diff, scratch1, scratch2)
+        if progress is not None and ((s + 1) % every == 0 or s + 1 == nsteps):
+            progress((s + 1) / nsteps)
+    res = out if out is not None else np.empty(shape, dtype=np.float32)
+    ero = np.empty(shape, dtype=np.float32)
+    dep = np.empty(shape, dtype=np.float32)
+    k.finish(z, z0, raised, res.reshape(-1), ero.reshape(-1), dep.reshape(-1), size)
+    return FluvialResult(
+        elevation=res,
+        erosion_amount=ero,
+        deposition_amount=dep,
+        steps=nsteps,
+        diffusion_substeps=nsteps if g_diff > 0.0 else 0,
+        fills=fills,
+        newton_iterations=newton,
+    )
