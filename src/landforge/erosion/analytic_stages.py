@@ -1,0 +1,96 @@
+"""Stage ``erosion.analytic``: analytical stream-power erosion (Tzathas et al. 2024)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Annotated
+
+from landforge.core.errors import ParameterError
+from landforge.core.registry import register_stage
+from landforge.core.stage import Context, Intent, LayerUse, Param, Stage
+from landforge.core.terrain import Terrain
+from landforge.erosion.analytic import erode_analytic
+
+__all__ = ["AnalyticErosion"]
+
+
+@register_stage("erosion.analytic")
+@dataclass(frozen=True, kw_only=True)
+class AnalyticErosion(Stage):
+    """Erode the terrain by the analytical stream-power solution at a given time.
+
+    Wraps :func:`~landforge.erosion.analytic.erode_analytic`: ``dz/dt = U - K A^m S``
+    solved in closed form along the D8 flow tree (travel-time advection, Tzathas et
+    al. 2024), the tree re-taken on the result up to ``iterations`` times, then
+    optional hillslope diffusion and a landslide (critical-slope) pass. The domain edge
+    is base level. Only ``n = 1`` is implemented. ``erosion_amount`` /
+    ``deposition_amount`` are the net lowering / raising against the input plus uplift.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from landforge.core import Context, Terrain
+    >>> z = np.add.outer(np.zeros(8), np.linspace(0, 10, 8)).astype(np.float32)
+    >>> t = Terrain.empty((8, 8), cell_size=100.0).with_layers(elevation=z)
+    >>> out = AnalyticErosion(time=1e5).apply(t, Context.for_step(0, "a"))
+    >>> out["elevation"].dtype, bool((out["erosion_amount"] >= 0).all())
+    (dtype('float32'), True)
+    """
+
+    uses = (
+        LayerUse("elevation", Intent.READWRITE, "Heights, eroded."),
+        LayerUse("erosion_amount", Intent.WRITE, "Net lowering against input plus uplift."),
+        LayerUse("deposition_amount", Intent.WRITE, "Net raising against input plus uplift."),
+    )
+
+    uplift: Annotated[float, Param("Rock uplift rate U.", unit="m/yr", ge=0, le=1)] = 1e-3
+    erodibility: Annotated[
+        float, Param("Stream-power coefficient K.", unit="m^(1-2m)/yr", ge=0, le=1)
+    ] = 2e-5
+    m: Annotated[float, Param("Drainage-area exponent m.", unit="1", ge=0, le=2)] = 0.45
+    n: Annotated[
+        float, Param("Slope exponent n (only 1 is implemented).", unit="1", gt=0, le=4)
+    ] = 1.0
+    time: Annotated[float, Param("Elapsed time.", unit="yr", ge=0, le=1e10)] = 1e6
+    iterations: Annotated[int, Param("Most flow-tree passes.", ge=1, le=100)] = 5
+    diffusivity: Annotated[float, Param("Hillslope diffusivity D.", unit="m2/yr", ge=0, le=1e4)] = (
+        0.0
+    )
+    critical_slope: Annotated[
+        float, Param("Landslide threshold slope (0 = off).", unit="m/m", ge=0, le=100)
+    ] = 0.0
+
+    def check(self) -> None:
+        """Reject ``n != 1`` (not implemented)."""
+        if self.n != 1.0:
+            raise ParameterError(
+                f"only n = 1 is implemented for erosion.analytic; got {self.n!r}", key="n"
+            )
+
+    def apply(self, terrain: Terrain, ctx: Context) -> Terrain:
+        """Return the terrain with the eroded ``elevation`` and the amounts written."""
+        self.check()
+        res = erode_analytic(
+            terrain["elevation"],
+            cell_size=terrain.domain.cell_size,
+            uplift=self.uplift,
+            erodibility=self.erodibility,
+            m=self.m,
+            n=self.n,
+            time=self.time,
+            iterations=self.iterations,
+            diffusivity=self.diffusivity,
+            critical_slope=self.critical_slope if self.critical_slope > 0 else None,
+        )
+        if ctx.progress is not None:
+            ctx.progress(1.0)
+        out = terrain.with_layers(
+            elevation=res.elevation,
+            erosion_amount=res.erosion_amount,
+            deposition_amount=res.deposition_amount,
+        )
+        return out.with_history(
+            f"erosion.analytic: t = {self.time:g} yr in {res.passes} tree passes "
+            f"({'converged' if res.converged else 'not converged'}), "
+            f"{res.diffusion_steps} diffusion steps, {res.talus_sweeps} talus sweeps"
+        )
