@@ -10,6 +10,7 @@ from landforge.core.registry import register_stage
 from landforge.core.stage import Context, Intent, LayerUse, Param, Stage
 from landforge.core.terrain import Terrain
 from landforge.erosion.analytic import erode_analytic
+from landforge.erosion.fluvial_stages import Diffusivity, Erodibility, Uplift
 
 __all__ = ["AnalyticErosion"]
 
@@ -43,19 +44,15 @@ class AnalyticErosion(Stage):
         LayerUse("deposition_amount", Intent.WRITE, "Net raising against input plus uplift."),
     )
 
-    uplift: Annotated[float, Param("Rock uplift rate U.", unit="m/yr", ge=0, le=1)] = 1e-3
-    erodibility: Annotated[
-        float, Param("Stream-power coefficient K.", unit="m^(1-2m)/yr", ge=0, le=1)
-    ] = 2e-5
+    uplift: Uplift = 1e-3
+    erodibility: Erodibility = 2e-5
     m: Annotated[float, Param("Drainage-area exponent m.", unit="1", ge=0, le=2)] = 0.45
     n: Annotated[
         float, Param("Slope exponent n (only 1 is implemented).", unit="1", gt=0, le=4)
     ] = 1.0
     time: Annotated[float, Param("Elapsed time.", unit="yr", ge=0, le=1e10)] = 1e6
     iterations: Annotated[int, Param("Most flow-tree passes.", ge=1, le=100)] = 5
-    diffusivity: Annotated[float, Param("Hillslope diffusivity D.", unit="m2/yr", ge=0, le=1e4)] = (
-        0.0
-    )
+    diffusivity: Diffusivity = 0.0
     critical_slope: Annotated[
         float, Param("Landslide threshold slope (0 = off).", unit="m/m", ge=0, le=100)
     ] = 0.0

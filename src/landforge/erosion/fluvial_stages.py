@@ -16,6 +16,11 @@ from landforge.core.stage import Context, Intent, LayerUse, Param, Stage
 from landforge.core.terrain import Terrain
 from landforge.erosion.fluvial import erode_fluvial
 
+# Stream-power parameters shared with erosion.analytic (which imports them).
+Uplift = Annotated[float, Param("Rock uplift rate U.", unit="m/yr", ge=0, le=1)]
+Erodibility = Annotated[float, Param("Stream-power coefficient K.", unit="m^(1-2m)/yr", ge=0, le=1)]
+Diffusivity = Annotated[float, Param("Hillslope diffusivity D.", unit="m2/yr", ge=0, le=1e4)]
+
 __all__ = ["FluvialBoundary", "FluvialErosion"]
 
 
@@ -55,15 +60,11 @@ class FluvialErosion(Stage):
         LayerUse("deposition_amount", Intent.WRITE, "Net raising against input plus uplift."),
     )
 
-    uplift: Annotated[float, Param("Rock uplift rate U.", unit="m/yr", ge=0, le=1)] = 1e-3
-    erodibility: Annotated[
-        float, Param("Stream-power coefficient K.", unit="m^(1-2m)/yr", ge=0, le=1)
-    ] = 2e-5
+    uplift: Uplift = 1e-3
+    erodibility: Erodibility = 2e-5
     m: Annotated[float, Param("Drainage-area exponent m.", unit="1", gt=0, le=2)] = 0.45
     n: Annotated[float, Param("Slope exponent n.", unit="1", gt=0, le=4)] = 1.0
-    diffusivity: Annotated[float, Param("Hillslope diffusivity D.", unit="m2/yr", ge=0, le=1e4)] = (
-        0.0
-    )
+    diffusivity: Diffusivity = 0.0
     dt: Annotated[float, Param("Time step.", unit="yr", gt=0, le=1e8)] = 1e4
     duration: Annotated[float, Param("Time simulated.", unit="yr", gt=0, le=1e10)] = 1e6
     boundary: Annotated[
