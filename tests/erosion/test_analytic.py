@@ -98,6 +98,24 @@ def test_agrees_with_erode_fluvial() -> None:
     assert float(np.abs(s - f).mean()) / relief < 0.01
 
 
+@pytest.mark.parametrize("seed", [1, 2])
+def test_long_times_agree_with_erode_fluvial_in_distribution(seed: int) -> None:
+    """Past ~0.3 Myr the two solvers pick different divides, as erode_fluvial does against
+    itself with fewer steps (16 instead of 400 steps: 8.7 % of relief cell by cell at 1 Myr),
+    so what must agree is the landscape: its height distribution (hypsometry) and relief."""
+    z0 = _fbm(96, seed=seed)
+    kw = dict(cell_size=CS, uplift=U, erodibility=K, m=M)
+    for t in (1e6, 3e6):
+        f = erode_fluvial(z0, dt=t / 400, steps=400, depressions="fill", **kw).elevation
+        relief = float(f.max() - f.min())
+        a = erode_analytic(z0, time=t, segments=4, iterations=2, **kw).elevation
+        hyps = np.abs(np.sort(a, axis=None) - np.sort(f, axis=None)).mean() / relief
+        assert hyps < 0.02, (t, hyps)
+        # enough segments also place the highest divides where erode_fluvial does
+        s = erode_analytic(z0, time=t, segments=16, iterations=1, **kw).elevation
+        assert abs(float(s.max() - s.min()) / relief - 1) < 0.04, (t, s.max() - s.min(), relief)
+
+
 def test_never_above_uplifted_input_and_base_fixed() -> None:
     z0 = _fbm(64, seed=4)
     t = 3e5
