@@ -475,6 +475,7 @@ def kdv_layer(
     time: float,
     alpha: float = 6.0,
     length_scale: float,
+    courant: float = COURANT,
 ) -> NDArray[np.float32]:
     """Evolve ``profile`` by the KdV equation along a compass direction of the map.
 
@@ -511,6 +512,10 @@ def kdv_layer(
     length_scale : float
         Metres per dimensionless length unit (> 0); a soliton of speed ``c`` is about
         ``4 / sqrt(c)`` units wide.
+    courant : float, optional
+        Step factor of :func:`solve_kdv` (0 < ``courant`` <= 2). The default is accurate to
+        round-off for a soliton; 2 takes a quarter of the steps and keeps a soliton's
+        shape to about 0.1 %.
 
     Returns
     -------
@@ -548,7 +553,7 @@ def kdv_layer(
     extra = min(max(3 * reach, (n + 1) // 2, 8), 2 * n)
     total = sfft.next_fast_len(n + extra, real=True)
     ext = _periodic_extension(rows, total - n)
-    res = solve_kdv(ext, dx=dx, time=t_end, alpha=al)
+    res = solve_kdv(ext, dx=dx, time=t_end, alpha=al, courant=courant)
     return from_frame(res.u[:, :n], frame).astype(np.float32)
 
 

@@ -32,6 +32,7 @@ from landforge.hydrodynamics.euler import (
 from landforge.hydrodynamics.kdv import kdv_layer, soliton_train
 from landforge.hydrodynamics.shallow_water import simulate_shallow_water
 from landforge.noise import fbm
+from landforge.ops.filters import smooth_gaussian
 
 __all__ = [
     "BurgersLayer",
@@ -160,8 +161,9 @@ class EulerLayer(_HydroLayer):
 
     Wraps :func:`~landforge.hydrodynamics.euler.simulate_euler` (the paper's eq. 1). The
     initial velocity is divergence-free, from a stream function: fBm of
-    ``vortex_wavelength`` (``velocity = "noise"``) or the elevation itself
-    (``"gradient"``: the flow runs along the contours, round hills and hollows), scaled so
+    ``vortex_wavelength`` (``velocity = "noise"``) or the elevation smoothed by a Gaussian of
+    ``vortex_wavelength / 2 pi`` (``"gradient"``: the flow runs along the terrain's
+    contours, round its hills and hollows), scaled so
     the fastest cell moves at ``speed``. A passive density of "selected particles" starts
     as fBm of ``density_wavelength`` mapped to [0, 1], or as the ``density_layer`` clipped
     to [0, 1] (a mask, for example from ``ops.normalize``), and is carried by the flow for
@@ -225,7 +227,10 @@ class EulerLayer(_HydroLayer):
         if EulerVelocity(self.velocity) is EulerVelocity.NOISE:
             psi = _noise(terrain, ctx, self.vortex_wavelength, octaves=3).astype(np.float64)
         else:
-            psi = terrain["elevation"].astype(np.float64)
+            # the contours of the terrain at the vortices' scale, not its every wrinkle
+            sigma = self.vortex_wavelength / (2 * np.pi)
+            psi = smooth_gaussian(terrain["elevation"], sigma=sigma, cell_size=cs)
+            psi = psi.astype(np.float64)
         # mirrored at the edges whatever the boundary (noise does not wrap, so a periodic
         # stream function would put a jet along the seam); simulate_euler then projects it
         u, v = velocity_from_stream(psi, cell_size=cs, boundary=EulerBoundary.WALLS)
@@ -425,6 +430,10 @@ class KdVLayer(_HydroLayer):
     ] = 20.0
     alpha: Annotated[float, Param("Nonlinear coefficient alpha (not 0).", unit="1")] = 6.0
     time: Annotated[float, Param("Dimensionless time.", unit="1", ge=0, le=1e4)] = 5.0
+    courant: Annotated[
+        float,
+        Param("Step factor of the ETDRK4 solver (2: a soliton kept to ~0.1 %).", gt=0, le=2),
+    ] = 2.0
     output: Annotated[str, Param("Layer the contribution is written to.")] = "kdv_layer"
     blend: BlendParam = BlendMode.ADD
     weight: Weight = 1.0
@@ -476,6 +485,7 @@ class KdVLayer(_HydroLayer):
             time=self.time,
             alpha=self.alpha,
             length_scale=self.length_scale,
+            courant=self.courant,
         )
         c = (self.height * u.astype(np.float64)).astype(np.float32)
         out = self._blend(terrain, c, self.height)
