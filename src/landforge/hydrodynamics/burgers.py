@@ -16,8 +16,9 @@ satisfying: no expansion shocks, transonic rarefactions open correctly) or, as a
 option, the Engquist-Osher flux. With ``order=2`` (the default) the face states come
 from a MUSCL reconstruction with minmod-limited slopes and time stepping is the
 two-stage SSP Runge-Kutta method (Heun), so the scheme is second order on smooth data,
-TVD and satisfies the maximum principle; ``order=1`` is the classic first-order
-Godunov scheme. Every step is sized from the CFL condition on the current data::
+TVD and satisfies the maximum principle; ``order=1`` takes the cell averages as face
+states (the classic first-order Godunov fluxes) with the same two-stage time stepping.
+Every step is sized from the CFL condition on the current data::
 
     dt = cfl * C * dx / max|u|,    C = 1/2 (order 2) or 1 (order 1),
 
@@ -194,7 +195,7 @@ def solve_burgers(
     flux : {"godunov", "engquist_osher"}
         Numerical flux.
     order : {2, 1}
-        MUSCL-minmod with SSP-RK2, or first-order Godunov / forward Euler.
+        MUSCL-minmod with SSP-RK2, or first-order Godunov face states (same SSP-RK2).
     max_steps : int, optional
         Refuse (before any compute) a run that needs more time steps, or more viscous
         substeps, than this.
