@@ -131,3 +131,22 @@ def test_presets_use_hydro_layers(name: str) -> None:
     recipe = load_preset(name)
     assert recipe.domain.shape == (1025, 1025)
     assert any(s.use.startswith("hydro.") and s.use != "hydro.shallow_water" for s in recipe.steps)
+
+
+def test_kdv_crest_cut_by_an_upstream_edge_sheds_no_plateau() -> None:
+    """At an oblique azimuth a crest is cut by the upstream edges near the corners. Held
+    there as a plateau it would shed solitons taller than itself behind the train (1.34
+    of the amplitude when measured without the upstream taper); eased to the mean it stays
+    a cut crest."""
+    from landforge.hydrodynamics.kdv import kdv_layer, soliton_train
+
+    shape, cs, ls = (96, 96), 10.0, 20.0
+    u0 = soliton_train(
+        shape, cell_size=cs, azimuth_deg=30.0, amplitudes=[1.0], spacing_m=100.0, length_scale=ls
+    )
+    u = kdv_layer(u0, cell_size=cs, azimuth_deg=30.0, time=10.0, length_scale=ls, courant=2.0)
+    r, c = np.mgrid[0:96, 0:96]
+    along = ((c - 47.5) * np.sin(np.radians(30)) - (r - 47.5) * np.cos(np.radians(30))) * cs
+    crest = 2.0 * 10.0 * ls  # c = 2 units per unit time, 10 units of time
+    assert u.max() <= 1.02
+    assert np.abs(u[along < crest - 300]).max() < 0.4

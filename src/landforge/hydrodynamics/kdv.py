@@ -448,6 +448,29 @@ def solve_kdv(
     )
 
 
+def _taper_upstream(
+    rows: NDArray[np.float64], inside: NDArray[np.bool_], background: float, width: int
+) -> None:
+    """Ease every frame row, upstream of where it enters the domain, to ``background``.
+
+    :func:`to_frame` holds a row's entry value over the part of the frame before the
+    domain; where that value is a crest (a soliton cut by an edge, near a corner at
+    oblique angles) the held plateau would shed a train of solitons into the map. Here
+    the held stretch falls instead from the entry value to ``background`` (the profile's
+    mean) over ``width`` samples by a raised cosine, so a cut crest continues as half a
+    bump. Rows that miss the domain are set to ``background``. In place.
+    """
+    hit = inside.any(axis=1)
+    first = np.where(hit, inside.argmax(axis=1), rows.shape[1])
+    j = np.arange(rows.shape[1])[None, :]
+    d = first[:, None] - j  # samples upstream of the entry (> 0 before it)
+    w = np.where(d >= width, 0.0, 0.5 * (1.0 + np.cos(np.pi * np.clip(d, 0, width) / width)))
+    entry = rows[np.arange(rows.shape[0]), np.minimum(first, rows.shape[1] - 1)][:, None]
+    before = d > 0
+    rows[before] = (background + (entry - background) * w)[before]
+    rows[~hit] = background
+
+
 def _periodic_extension(rows: NDArray[np.float64], extra: int) -> NDArray[np.float64]:
     """Append ``extra`` samples to every row so that it continues smoothly as a period.
 
@@ -494,8 +517,9 @@ def kdv_layer(
     otherwise three times the distance ``|alpha| max|u| time`` that the fastest wave
     (the nonlinear characteristic speed bounds every soliton's) can travel, capped at
     ``2 n``; only past that cap can a wave leaving one edge re-enter at the other.
-    (Like any open edge, the held value upstream of a row keeps feeding the domain: a
-    crest that touches the upstream edge leaves a plateau there that sheds solitons.)
+    Upstream of where a rotated row enters the domain the edge value is not held but
+    eased to the profile's mean (:func:`_taper_upstream`), so a crest cut by an upstream
+    edge continues as half a bump instead of a plateau that would shed solitons.
 
     Parameters
     ----------
@@ -549,6 +573,9 @@ def kdv_layer(
     rows = to_frame(field, frame)
     n = rows.shape[1]
     dx = cs / ls
+    # a soliton of the profile's height is about 4 / sqrt(c) units wide, c = |alpha| max|u| / 3
+    c = max(abs(al) * float(np.abs(field).max()) / 3.0, 1e-12)
+    _taper_upstream(rows, frame.inside(), float(field.mean()), max(4, round(8 / math.sqrt(c) / dx)))
     reach = math.ceil(abs(al) * float(np.abs(rows).max()) * t_end / dx)
     extra = min(max(3 * reach, (n + 1) // 2, 8), 2 * n)
     total = sfft.next_fast_len(n + extra, real=True)
