@@ -158,9 +158,12 @@ class ParamInfo:
 
 
 def _to_plain(value: Any) -> Any:
-    """Convert a parameter value to plain TOML/JSON types (enums to str, tuples to lists)."""
+    """Convert a parameter value to plain TOML/JSON types (enums to str, tuples to lists,
+    dataclass items of a table-list parameter to tables)."""
     if isinstance(value, enum.Enum):
         return value.value
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: _to_plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
     if isinstance(value, tuple | list):
         return [_to_plain(v) for v in value]
     if isinstance(value, np.generic):
@@ -357,7 +360,11 @@ def _field_for(p: ParamInfo) -> tuple[Any, Any]:
         extra["strict"] = True
     if ann is float:
         extra["allow_inf_nan"] = False
-    if get_origin(ann) is tuple:
+    if get_origin(ann) is tuple and dataclasses.is_dataclass(get_args(ann)[0]):
+        # a list of tables (e.g. emitters): each item validated as its dataclass, whose
+        # fields carry their own bounds
+        pass
+    elif get_origin(ann) is tuple:
         # bounds apply to each item
         args = get_args(ann)
         item = args[0]
@@ -399,6 +406,18 @@ def format_validation_error(
     loc = err.get("loc", ())
     key = str(loc[0]) if loc else "?"
     infos = {p.name: p for p in cls.params()}
+    if len(loc) >= 3 and isinstance(loc[1], int) and key in infos:  # a field of a table item
+        item = params.get(key, ())
+        table = item[loc[1]] if isinstance(item, list | tuple) and loc[1] < len(item) else {}
+        name = table.get("name") if isinstance(table, Mapping) else None
+        which = f"{key}[{loc[1]}]" + (f" ({name!r})" if name else "")
+        field = ".".join(str(x) for x in loc[2:])
+        value = table.get(loc[2], "<missing>") if isinstance(table, Mapping) else "<missing>"
+        return ParameterError(
+            f"{which}: {field} = {value!r} is not allowed: {err.get('msg', '')}",
+            step=step,
+            key=f"{key}[{loc[1]}].{field}",
+        )
     if err["type"] == "extra_forbidden":
         from difflib import get_close_matches
 
