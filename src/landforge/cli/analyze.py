@@ -10,6 +10,12 @@ import click
 from rich.console import Console
 from rich.table import Table
 
+from landforge.cli.batch import (
+    histogram_binning,
+    histogram_options,
+    histogram_targets,
+    write_histogram_outputs,
+)
 from landforge.core.errors import InputFileError, ParameterError
 
 _FOLDER_FILES = ("terrain.npz", "heightmap.tif", "heightmap.png")
@@ -57,14 +63,43 @@ def parse_threshold(text: str, *, cell_size: float, n_valid: int) -> float:
 )
 @click.option("--json", "as_json", is_flag=True, help="Machine-readable output.")
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False), help="Write a PNG figure.")
+@click.option(
+    "--histogram",
+    "hist_prefix",
+    metavar="PREFIX",
+    help="Write the height histogram to PREFIX.csv and PREFIX.png "
+    "(a name ending in .csv or .png writes only that file).",
+)
+@histogram_options(default_unit=False)
 def command(
-    path: str, cell_size: float | None, threshold: str | None, as_json: bool, plot_path: str | None
+    path: str,
+    cell_size: float | None,
+    threshold: str | None,
+    as_json: bool,
+    plot_path: str | None,
+    hist_prefix: str | None,
+    bins: int,
+    unit: bool,
+    value_range: tuple[float, float] | None,
 ) -> None:
     """Geomorphometric statistics of PATH (PNG16/TIFF/NPY/NPZ or a `generate` folder).
 
-    Prints each statistic beside its literature range and a realism verdict.
+    Prints each statistic beside its literature range and a realism verdict. With
+    --histogram it also writes the height histogram (a probability density), in metres
+    over the map's range, or over --range MIN MAX, or normalised to [0, 1] with --unit.
     """
     import numpy as np
+
+    hist_targets = None
+    if hist_prefix is None:
+        src = click.get_current_context().get_parameter_source
+        options = (("--bins", "bins"), ("--unit", "unit"), ("--range", "value_range"))
+        given = [o for o, n in options if src(n) is click.core.ParameterSource.COMMANDLINE]
+        if given:
+            raise click.UsageError(f"{', '.join(given)} needs --histogram PREFIX")
+    else:
+        normalise, fixed_range = histogram_binning(unit, value_range, default_unit=False)
+        hist_targets = histogram_targets(hist_prefix)
 
     from landforge.analysis import analyze, plot_report
     from landforge.io import read_heightmap
@@ -83,14 +118,35 @@ def command(
     thr = None
     if threshold is not None:
         thr = parse_threshold(threshold, cell_size=cell_size, n_valid=int(np.isfinite(z).sum()))
+    hist = hist_files = None
+    if hist_targets is not None:
+        from landforge.analysis.histogram import height_histogram
+
+        hist = height_histogram(z, bins=bins, range=fixed_range, normalise=normalise)  # type: ignore[arg-type]
     report = analyze(z, cell_size=cell_size, channel_threshold=thr, keep_curves=bool(plot_path))
     if plot_path:
         plot_report(report, plot_path)
+    if hist is not None and hist_targets is not None:
+        hist_files = write_histogram_outputs(
+            hist_targets,
+            hist,
+            title=f"height histogram of {file.name}",
+            comments=[("file", str(file)), ("shape", f"{z.shape[0]}x{z.shape[1]}")],
+        )
     if as_json:
         out = report.as_dict()
         out["file"] = str(file)
         if plot_path:
             out["plot"] = str(plot_path)
+        if hist is not None and hist_files is not None:
+            out["histogram"] = {
+                "files": [str(p) for p in hist_files],
+                "normalise": hist.normalise,
+                "bins": hist.bins,
+                "range": list(hist.range),
+                "units": hist.units,
+                "description": hist.describe(),
+            }
         click.echo(json.dumps(out, indent=2, ensure_ascii=False))
         return
     console = Console()
@@ -108,3 +164,9 @@ def command(
     console.print(report.verdict, highlight=False)
     if plot_path:
         console.print(f"wrote {plot_path}", highlight=False)
+    if hist is not None and hist_files is not None:
+        console.print(
+            f"wrote {', '.join(map(str, hist_files))} ({hist.describe()})",
+            highlight=False,
+            soft_wrap=True,
+        )

@@ -70,9 +70,9 @@ def cli() -> None:
 
 
 def _register() -> None:
-    from landforge.cli import analyze, generate, info, presets, recipe_cmd, stages
+    from landforge.cli import analyze, batch, generate, info, presets, recipe_cmd, stages
 
-    for mod in (generate, presets, stages, recipe_cmd, info, analyze):
+    for mod in (generate, batch, presets, stages, recipe_cmd, info, analyze):
         cli.add_command(mod.command)
 
 
