@@ -1,0 +1,1 @@
+"""Particle systems (seed 001): emitters, particles, forces, collision, deposition and erosion."""
