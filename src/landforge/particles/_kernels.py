@@ -1,0 +1,759 @@
+"""Numba kernels of the particle system (private; see :mod:`landforge.particles.simulate`).
+
+Heights, deposits and erosion are float64 here; the public function converts to float32
+at the end. Coordinates are metres; ``inv`` is ``1 / cell_size``.
+
+Status codes of a particle after phase 1: ``LANDED``, ``LOST`` (left an absorbing
+workspace), ``EXPIRED`` (lifetime ended in flight).
+
+Trajectory. With drag ``k`` (1/s), wind ``w`` and gravity ``g`` the acceleration is
+``A - k v`` with ``A = (k wx, k wy, -g)``, whose exact solution over a time ``t`` is
+``v(t) = v e^{-kt} + A E(t)`` and ``p(t) = p + v E(t) + A F(t)`` with
+``E = (1 - e^{-kt}) / k = t phi1(kt)`` and ``F = (t - E) / k = t^2 phi2(kt)``
+(``phi1 -> 1``, ``phi2 -> 1/2`` as ``k -> 0``: the parabola).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+LANDED = 0
+LOST = 1
+EXPIRED = 2
+
+ABSORB = 0
+REFLECT = 1
+WRAP = 2
+
+PARABOLOID = 0
+GAUSSIAN = 1
+CONE = 2
+
+BLOCK = 8  # cells per side of a block of the max-height pyramid used to skip free flight
+
+
+@njit(cache=True, inline="always")
+def _phis(s):
+    """``phi1(s) = (1 - e^{-s}) / s`` and ``phi2(s) = (s - 1 + e^{-s}) / s^2``, stably."""
+    if s < 1e-3:
+        return (
+            1.0 - s / 2.0 + s * s / 6.0 - s * s * s / 24.0,
+            0.5 - s / 6.0 + s * s / 24.0 - s * s * s / 120.0,
+        )
+    em = math.expm1(-s)
+    return -em / s, (s + em) / (s * s)
+
+
+@njit(cache=True, inline="always")
+def surface(h, inv, x, y):
+    """Bilinear height at ``(x, y)`` metres (clamped to the workspace)."""
+    rows, cols = h.shape
+    fx = min(max(x * inv, 0.0), cols - 1.0)
+    fy = min(max(y * inv, 0.0), rows - 1.0)
+    c = min(int(fx), cols - 2)
+    r = min(int(fy), rows - 2)
+    u = fx - c
+    v = fy - r
+    return (h[r, c] * (1.0 - u) + h[r, c + 1] * u) * (1.0 - v) + (
+        h[r + 1, c] * (1.0 - u) + h[r + 1, c + 1] * u
+    ) * v
+
+
+@njit(cache=True)
+def block_max(h):
+    """Max of the nodes of every ``BLOCK`` x ``BLOCK`` group of bilinear patches."""
+    rows, cols = h.shape
+    nbr = (rows - 2) // BLOCK + 1
+    nbc = (cols - 2) // BLOCK + 1
+    out = np.full((nbr, nbc), -np.inf)
+    for br in range(nbr):
+        for bc in range(nbc):
+            m = -np.inf
+            for r in range(br * BLOCK, min(br * BLOCK + BLOCK, rows - 1) + 1):
+                for c in range(bc * BLOCK, min(bc * BLOCK + BLOCK, cols - 1) + 1):
+                    m = max(m, h[r, c])
+            out[br, bc] = m
+    return out
+
+
+@njit(cache=True, inline="always")
+def _bump_block(bmax, r, c, value):
+    """Raise the block maxima of the blocks holding node ``(r, c)`` to at least ``value``."""
+    nbr, nbc = bmax.shape
+    br1 = min(r // BLOCK, nbr - 1)
+    bc1 = min(c // BLOCK, nbc - 1)
+    br0 = br1 - 1 if (r % BLOCK == 0 and r > 0) else br1
+    bc0 = bc1 - 1 if (c % BLOCK == 0 and c > 0) else bc1
+    for br in range(br0, br1 + 1):
+        for bc in range(bc0, bc1 + 1):
+            if bmax[br, bc] < value:
+                bmax[br, bc] = value
+
+
+@njit(cache=True, inline="always")
+def _local_max(bmax, rows, cols, inv, x0, y0, x1, y1):
+    """Upper bound of the surface over the bounding box of two points."""
+    c0 = min(int(min(max(min(x0, x1) * inv, 0.0), cols - 1.0)), cols - 2) // BLOCK
+    c1 = min(int(min(max(max(x0, x1) * inv, 0.0), cols - 1.0)), cols - 2) // BLOCK
+    r0 = min(int(min(max(min(y0, y1) * inv, 0.0), rows - 1.0)), rows - 2) // BLOCK
+    r1 = min(int(min(max(max(y0, y1) * inv, 0.0), rows - 1.0)), rows - 2) // BLOCK
+    m = -np.inf
+    for br in range(r0, r1 + 1):
+        for bc in range(c0, c1 + 1):
+            m = max(m, bmax[br, bc])
+    return m
+
+
+@njit(cache=True, inline="always")
+def _cell_root(h, c, r, fx0, fy0, z0, dfx, dfy, dz, s_lo, s_hi):
+    """Smallest ``s`` in ``[s_lo, s_hi]`` where the chord ``z0 + dz s`` meets the bilinear
+    patch of cell ``(r, c)`` going down (exact quadratic); ``-1`` if none."""
+    h00 = h[r, c]
+    b = h[r, c + 1] - h00
+    cc = h[r + 1, c] - h00
+    d = h[r + 1, c + 1] - h[r, c + 1] - h[r + 1, c] + h00
+    u0 = fx0 - c
+    v0 = fy0 - r
+    # g(s) = chord - surface = q0 + q1 s + q2 s^2
+    q0 = z0 - (h00 + b * u0 + cc * v0 + d * u0 * v0)
+    q1 = dz - (b * dfx + cc * dfy + d * (u0 * dfy + v0 * dfx))
+    q2 = -d * dfx * dfy
+    if q0 + s_lo * (q1 + s_lo * q2) <= 0.0:
+        return s_lo
+    best = -1.0
+    if abs(q2) <= 1e-14 * (abs(q1) + abs(q0)):
+        if q1 != 0.0:
+            s = -q0 / q1
+            if s_lo <= s <= s_hi:
+                best = s
+        return best
+    disc = q1 * q1 - 4.0 * q2 * q0
+    if disc < 0.0:
+        return -1.0
+    sq = math.sqrt(disc)
+    qq = -0.5 * (q1 + sq) if q1 >= 0.0 else -0.5 * (q1 - sq)
+    ra = qq / q2
+    rb = q0 / qq if qq != 0.0 else ra
+    lo = min(ra, rb)
+    hi = max(ra, rb)
+    if s_lo <= lo <= s_hi:
+        return lo
+    if s_lo <= hi <= s_hi:
+        return hi
+    return -1.0
+
+
+@njit(cache=True)
+def chord_hit(h, inv, x0, y0, z0, x1, y1, z1):
+    """First parameter ``s`` in [0, 1] where the segment p0 -> p1 meets the bilinear
+    surface going down, walking the patches its xy projection crosses; ``-1`` if none."""
+    rows, cols = h.shape
+    fx0 = x0 * inv
+    fy0 = y0 * inv
+    dfx = x1 * inv - fx0
+    dfy = y1 * inv - fy0
+    dz = z1 - z0
+    sa = 0.0
+    sb = 1.0
+    xmax = cols - 1.0
+    ymax = rows - 1.0
+    if dfx != 0.0:
+        ta = (0.0 - fx0) / dfx
+        tb = (xmax - fx0) / dfx
+        sa = max(sa, min(ta, tb))
+        sb = min(sb, max(ta, tb))
+    elif fx0 < 0.0 or fx0 > xmax:
+        return -1.0
+    if dfy != 0.0:
+        ta = (0.0 - fy0) / dfy
+        tb = (ymax - fy0) / dfy
+        sa = max(sa, min(ta, tb))
+        sb = min(sb, max(ta, tb))
+    elif fy0 < 0.0 or fy0 > ymax:
+        return -1.0
+    if sa > sb:
+        return -1.0
+    px = min(max(fx0 + sa * dfx, 0.0), xmax)
+    py = min(max(fy0 + sa * dfy, 0.0), ymax)
+    c = min(int(px), cols - 2)
+    r = min(int(py), rows - 2)
+    if dfx > 0.0:
+        tx = (c + 1 - fx0) / dfx
+        dtx = 1.0 / dfx
+        stc = 1
+    elif dfx < 0.0:
+        tx = (c - fx0) / dfx
+        dtx = -1.0 / dfx
+        stc = -1
+    else:
+        tx = np.inf
+        dtx = np.inf
+        stc = 0
+    if dfy > 0.0:
+        ty = (r + 1 - fy0) / dfy
+        dty = 1.0 / dfy
+        str_ = 1
+    elif dfy < 0.0:
+        ty = (r - fy0) / dfy
+        dty = -1.0 / dfy
+        str_ = -1
+    else:
+        ty = np.inf
+        dty = np.inf
+        str_ = 0
+    s = sa
+    for _ in range(4 * (rows + cols)):
+        s_next = min(tx, ty, sb)
+        root = _cell_root(h, c, r, fx0, fy0, z0, dfx, dfy, dz, s, max(s, s_next))
+        if root >= 0.0:
+            return root
+        if s_next >= sb:
+            break
+        if tx < ty:
+            c += stc
+            tx += dtx
+            if c < 0 or c > cols - 2:
+                break
+        else:
+            r += str_
+            ty += dty
+            if r < 0 or r > rows - 2:
+                break
+        s = s_next
+    return -1.0
+
+
+@njit(cache=True, inline="always")
+def _gap(h, inv, k, x, y, z, vx, vy, vz, ax, ay, az, t):
+    """Height above the surface of the exact trajectory ``t`` seconds after the state."""
+    p1, p2 = _phis(k * t)
+    e = t * p1
+    f = t * t * p2
+    return z + vz * e + az * f - surface(h, inv, x + vx * e + ax * f, y + vy * e + ay * f)
+
+
+@njit(cache=True)
+def refine(h, inv, k, x, y, z, vx, vy, vz, ax, ay, az, ta, tb):
+    """Root of the gap on the exact curve in ``[ta, tb]`` (gap(ta) > 0 >= gap(tb)),
+    by the Illinois variant of regula falsi, guarded by bisection."""
+    fa = _gap(h, inv, k, x, y, z, vx, vy, vz, ax, ay, az, ta)
+    fb = _gap(h, inv, k, x, y, z, vx, vy, vz, ax, ay, az, tb)
+    side = 0
+    tol = 1e-14 * max(tb, 1.0)
+    ftol = 1e-13 * (1.0 + abs(z))  # metres of height: far below any landing tolerance
+    if abs(fb) <= ftol:
+        return tb
+    for _ in range(200):
+        if tb - ta <= tol:
+            break
+        tm = (ta * fb - tb * fa) / (fb - fa)
+        if not (ta < tm < tb):
+            tm = 0.5 * (ta + tb)
+        fm = _gap(h, inv, k, x, y, z, vx, vy, vz, ax, ay, az, tm)
+        if abs(fm) <= ftol:
+            return tm
+        if fm > 0.0:
+            ta, fa = tm, fm
+            if side == -1:
+                fb *= 0.5
+            side = -1
+        else:
+            tb, fb = tm, fm
+            if side == 1:
+                fa *= 0.5
+            side = 1
+    return tb
+
+
+@njit(cache=True, inline="always")
+def _fold(p, v, top, bounds):
+    """Apply the workspace bound ``[0, top]`` to one coordinate; returns (p, v, inside)."""
+    if 0.0 <= p <= top:
+        return p, v, True
+    if bounds == ABSORB:
+        return p, v, False
+    if bounds == WRAP:
+        if top <= 0.0:
+            return 0.0, v, True
+        q = p - top * math.floor(p / top)
+        return min(max(q, 0.0), top), v, True
+    # reflect: fold into [0, 2 top), then mirror the upper half
+    if top <= 0.0:
+        return 0.0, -v, True
+    period = 2.0 * top
+    q = p - period * math.floor(p / period)
+    flips = math.floor(p / top)  # number of walls crossed
+    if q > top:
+        q = period - q
+    if flips % 2 != 0:
+        v = -v
+    return min(max(q, 0.0), top), v, True
+
+
+@njit(cache=True, inline="always")
+def _inside_1d(p0, p1, v0, w, k, t, top, e, f, a):
+    """Whether the exact coordinate stays in ``[0, top]`` over ``[0, t]`` (its velocity
+    ``w + (v0 - w) e^{-ks}`` is monotone, so the path is unimodal: check the two ends and
+    the turning point, if any)."""
+    if not (0.0 <= p0 <= top and 0.0 <= p1 <= top):
+        return False
+    if k <= 0.0 or v0 * w >= 0.0:
+        return True  # no sign change of the velocity
+    ratio = w / (w - v0)  # e^{-k s*} at the turning point, in (0, 1)
+    ts = -math.log(ratio) / k
+    if ts >= t:
+        return True
+    q1, q2 = _phis(k * ts)
+    pm = p0 + v0 * ts * q1 + a * ts * ts * q2
+    return 0.0 <= pm <= top
+
+
+@njit(cache=True)
+def _fly(
+    h,
+    bmax,
+    zmax,
+    inv,
+    xmax,
+    ymax,
+    x,
+    y,
+    z,
+    vx,
+    vy,
+    vz,
+    life,
+    gravity,
+    drag,
+    wind_x,
+    wind_y,
+    wfx,
+    wfy,
+    use_field,
+    dt,
+    bounds,
+):
+    """Fly one particle; returns (status, land_x, land_y, impact speed squared).
+
+    With a constant wind the state after ``m`` whole steps is computed in one go (the
+    solution is exact for any duration) while the particle provably stays above the
+    highest node and inside the workspace over the skipped steps; this only skips steps
+    where nothing happens (the result equals stepping, to rounding)."""
+    rows, cols = h.shape
+    x, vx, okx = _fold(x, vx, xmax, bounds)
+    y, vy, oky = _fold(y, vy, ymax, bounds)
+    if not (okx and oky):
+        return LOST, np.nan, np.nan, 0.0
+    if z <= surface(h, inv, x, y):
+        return LANDED, x, y, vx * vx + vy * vy + vz * vz
+    k = drag
+    p1, p2 = _phis(k * dt)
+    e_dt = dt * p1
+    f_dt = dt * dt * p2
+    az = -gravity
+    nsteps = math.ceil(life / dt)
+    nfull = math.floor(life / dt)
+    jump = 1 << 12
+    if use_field:
+        jump = 1
+    wx = wind_x
+    wy = wind_y
+    i = 0
+    while i < nsteps:
+        if jump > 1:
+            ax = k * wx
+            ay = k * wy
+            m = jump
+            while m > 1:
+                if i + m <= nfull:
+                    tj = m * dt
+                    q1, q2 = _phis(k * tj)
+                    ej = tj * q1
+                    fj = tj * tj * q2
+                    zj = z + vz * ej + az * fj
+                    if min(z, zj) > zmax:
+                        xj = x + vx * ej + ax * fj
+                        yj = y + vy * ej + ay * fj
+                        if _inside_1d(x, xj, vx, wx, k, tj, xmax, ej, fj, ax) and _inside_1d(
+                            y, yj, vy, wy, k, tj, ymax, ej, fj, ay
+                        ):
+                            ekj = 1.0 - k * ej
+                            vx = vx * ekj + ax * ej
+                            vy = vy * ekj + ay * ej
+                            vz = vz * ekj + az * ej
+                            x = xj
+                            y = yj
+                            z = zj
+                            i += m
+                            continue
+                m //= 2
+            jump = m
+            if i >= nsteps:
+                break
+        t0 = i * dt
+        hstep = min(dt, life - t0)
+        if hstep <= 0.0:
+            break
+        if hstep == dt:
+            e = e_dt
+            f = f_dt
+        else:
+            q1, q2 = _phis(k * hstep)
+            e = hstep * q1
+            f = hstep * hstep * q2
+        if use_field:
+            wx = surface(wfx, inv, x, y)
+            wy = surface(wfy, inv, x, y)
+        ax = k * wx
+        ay = k * wy
+        ek = 1.0 - k * e
+        x1 = x + vx * e + ax * f
+        y1 = y + vy * e + ay * f
+        z1 = z + vz * e + az * f
+        # free flight: both ends (hence the whole step, z being unimodal) above every
+        # surface node that the step's bounding box can reach
+        zlow = min(z, z1)
+        if zlow <= zmax and zlow <= _local_max(bmax, rows, cols, inv, x, y, x1, y1):
+            ta = -1.0
+            tb = -1.0
+            s = chord_hit(h, inv, x, y, z, x1, y1, z1)
+            g1 = z1 - surface(h, inv, x1, y1)
+            if s >= 0.0:
+                ts = s * hstep
+                if ts <= 0.0:
+                    ts = 0.0
+                gs = _gap(h, inv, k, x, y, z, vx, vy, vz, ax, ay, az, ts)
+                if gs <= 0.0:
+                    ta, tb = 0.0, ts
+                elif g1 <= 0.0:
+                    ta, tb = ts, hstep
+            elif g1 <= 0.0:
+                ta, tb = 0.0, hstep
+            if tb >= 0.0:
+                tl = refine(h, inv, k, x, y, z, vx, vy, vz, ax, ay, az, ta, tb) if tb > ta else tb
+                q1, q2 = _phis(k * tl)
+                el = tl * q1
+                fl = tl * tl * q2
+                lx = x + vx * el + ax * fl
+                ly = y + vy * el + ay * fl
+                ekl = 1.0 - k * el
+                lvx = vx * ekl + ax * el
+                lvy = vy * ekl + ay * el
+                lvz = vz * ekl + az * el
+                lx, lvx, okx = _fold(lx, lvx, xmax, bounds)
+                ly, lvy, oky = _fold(ly, lvy, ymax, bounds)
+                if not (okx and oky):
+                    return LOST, np.nan, np.nan, 0.0
+                return LANDED, lx, ly, lvx * lvx + lvy * lvy + lvz * lvz
+        vx = vx * ek + ax * e
+        vy = vy * ek + ay * e
+        vz = vz * ek + az * e
+        z = z1
+        i += 1
+        if 0.0 <= x1 <= xmax and 0.0 <= y1 <= ymax:
+            x = x1
+            y = y1
+        else:
+            x, vx, okx = _fold(x1, vx, xmax, bounds)
+            y, vy, oky = _fold(y1, vy, ymax, bounds)
+            if not (okx and oky):
+                return LOST, np.nan, np.nan, 0.0
+    return EXPIRED, np.nan, np.nan, 0.0
+
+
+@njit(cache=True, parallel=True)
+def fly_batch(
+    h,
+    bmax,
+    inv,
+    x,
+    y,
+    z,
+    vx,
+    vy,
+    vz,
+    life,
+    gravity,
+    drag,
+    wind_x,
+    wind_y,
+    wfx,
+    wfy,
+    use_field,
+    dt,
+    bounds,
+    status,
+    land_x,
+    land_y,
+    speed2,
+):
+    """Phase 1: every particle of the batch against the surface ``h`` (read only)."""
+    rows, cols = h.shape
+    xmax = (cols - 1) / inv
+    ymax = (rows - 1) / inv
+    zmax = -np.inf
+    for br in range(bmax.shape[0]):
+        for bc in range(bmax.shape[1]):
+            zmax = max(zmax, bmax[br, bc])
+    for i in prange(x.shape[0]):
+        st, lx, ly, s2 = _fly(
+            h,
+            bmax,
+            zmax,
+            inv,
+            xmax,
+            ymax,
+            x[i],
+            y[i],
+            z[i],
+            vx[i],
+            vy[i],
+            vz[i],
+            life[i],
+            gravity,
+            drag,
+            wind_x,
+            wind_y,
+            wfx,
+            wfy,
+            use_field,
+            dt,
+            bounds,
+        )
+        status[i] = st
+        land_x[i] = lx
+        land_y[i] = ly
+        speed2[i] = s2
+
+
+@njit(cache=True, inline="always")
+def _weight(kind, d2, lam):
+    """Kernel weight at squared distance ``d2`` (0 outside the radius ``lam``), branch-free
+    in ``d2`` so the loops over a kernel vectorise."""
+    l2 = lam * lam
+    if kind == PARABOLOID:
+        return max(l2 - d2, 0.0)  # eq. 1 of the paper
+    if kind == CONE:
+        return max(lam - math.sqrt(d2), 0.0)
+    # gaussian, sigma = radius / 2, truncated at the radius (2 sigma)
+    return math.exp(-2.0 * d2 / l2) if d2 < l2 else 0.0
+
+
+@njit(cache=True)
+def splat(h, acc, bmax, mask, use_mask, cell, x0, y0, lam, kind, vol, sign):
+    """Add ``sign * vol`` m³ around ``(x0, y0)`` with the kernel of radius ``lam``.
+
+    The weights over the in-grid nodes within ``lam`` are normalised to sum 1 (so the
+    part of a kernel outside the grid is redistributed over the rest); a kernel under
+    one cell, or covering no node, uses the bilinear weights of the 4 surrounding nodes.
+    Each node's share is multiplied by ``mask`` (if used). Returns the volume applied.
+    """
+    rows, cols = h.shape
+    inv = 1.0 / cell
+    area = cell * cell
+    r0 = max(math.ceil((y0 - lam) * inv), 0)
+    r1 = min(math.floor((y0 + lam) * inv), rows - 1)
+    c0 = max(math.ceil((x0 - lam) * inv), 0)
+    c1 = min(math.floor((x0 + lam) * inv), cols - 1)
+    total = 0.0
+    if lam >= cell:
+        for r in range(r0, r1 + 1):
+            dy = r * cell - y0
+            for c in range(c0, c1 + 1):
+                dx = c * cell - x0
+                total += _weight(kind, dx * dx + dy * dy, lam)
+    applied = 0.0
+    if total > 0.0:
+        scale = vol / (total * area)
+        top = -np.inf
+        for r in range(r0, r1 + 1):
+            dy = r * cell - y0
+            for c in range(c0, c1 + 1):
+                dx = c * cell - x0
+                dz = scale * _weight(kind, dx * dx + dy * dy, lam)
+                if use_mask:
+                    dz *= mask[r, c]
+                acc[r, c] += dz  # + 0.0 outside the kernel: no change
+                h[r, c] += sign * dz
+                applied += dz
+                top = max(top, h[r, c])
+        if sign > 0.0:
+            _bump_max(bmax, r0, r1, c0, c1, top)
+        return applied * area
+    fx = min(max(x0 * inv, 0.0), cols - 1.0)
+    fy = min(max(y0 * inv, 0.0), rows - 1.0)
+    c = min(int(fx), cols - 2)
+    r = min(int(fy), rows - 2)
+    u = fx - c
+    v = fy - r
+    for j in range(4):
+        rr = r + j // 2
+        cc = c + j % 2
+        w = (u if j % 2 else 1.0 - u) * (v if j // 2 else 1.0 - v)
+        dz = vol * w / area
+        if use_mask:
+            dz *= mask[rr, cc]
+        if dz > 0.0:
+            acc[rr, cc] += dz
+            h[rr, cc] += sign * dz
+            applied += dz
+            if sign > 0.0:
+                _bump_block(bmax, rr, cc, h[rr, cc])
+    return applied * area
+
+
+@njit(cache=True, inline="always")
+def _bump_max(bmax, r0, r1, c0, c1, value):
+    """Raise every block holding a node of ``r0..r1`` x ``c0..c1`` to at least ``value``
+    (a conservative bound: the block maxima stay upper bounds of the surface)."""
+    nbr, nbc = bmax.shape
+    br0 = max(min((r0 - 1) // BLOCK, nbr - 1), 0)
+    br1 = min(r1 // BLOCK, nbr - 1)
+    bc0 = max(min((c0 - 1) // BLOCK, nbc - 1), 0)
+    bc1 = min(c1 // BLOCK, nbc - 1)
+    for br in range(br0, br1 + 1):
+        for bc in range(bc0, bc1 + 1):
+            if bmax[br, bc] < value:
+                bmax[br, bc] = value
+
+
+@njit(cache=True)
+def roll(h, cell, tan_a, x0, y0):
+    """Steepest-descent walk over 8-neighbours from the node nearest ``(x0, y0)`` while
+    the slope exceeds ``tan_a``; returns the new point (unchanged if it did not move)."""
+    rows, cols = h.shape
+    c = min(max(int(math.floor(x0 / cell + 0.5)), 0), cols - 1)  # noqa: RUF046
+    r = min(max(int(math.floor(y0 / cell + 0.5)), 0), rows - 1)  # noqa: RUF046
+    moved = False
+    diag = cell * math.sqrt(2.0)
+    for _ in range(rows * cols):
+        best = tan_a
+        br = -1
+        bc = -1
+        for dr in range(-1, 2):
+            for dc in range(-1, 2):
+                if dr == 0 and dc == 0:
+                    continue
+                rr = r + dr
+                cc = c + dc
+                if rr < 0 or rr >= rows or cc < 0 or cc >= cols:
+                    continue
+                dist = diag if (dr != 0 and dc != 0) else cell
+                s = (h[r, c] - h[rr, cc]) / dist
+                if s > best:
+                    best = s
+                    br = rr
+                    bc = cc
+        if br < 0:
+            break
+        r = br
+        c = bc
+        moved = True
+    if moved:
+        return c * cell, r * cell
+    return x0, y0
+
+
+@njit(cache=True)
+def deposit_batch(
+    h,
+    acc,
+    bmax,
+    mask,
+    use_mask,
+    ghard,
+    use_ghard,
+    cell,
+    status,
+    land_x,
+    land_y,
+    speed2,
+    mass,
+    radius,
+    volume,
+    phard,
+    kind,
+    erode,
+    coeff,
+    tan_a,
+    do_roll,
+):
+    """Phase 2: deposit (or erode) the landed particles of a batch in input order.
+
+    Returns the total volume applied (m³). Rolled landing points are written back."""
+    total = 0.0
+    inv = 1.0 / cell
+    for i in range(status.shape[0]):
+        if status[i] != LANDED:
+            continue
+        x0 = land_x[i]
+        y0 = land_y[i]
+        if erode:
+            hg = surface(ghard, inv, x0, y0) if use_ghard else 0.0
+            vol = coeff * 0.5 * mass[i] * speed2[i] * (1.0 - hg) * phard[i]
+            if vol > 0.0:
+                total += splat(
+                    h, acc, bmax, mask, use_mask, cell, x0, y0, radius[i], kind, vol, -1.0
+                )
+        else:
+            if do_roll:
+                x0, y0 = roll(h, cell, tan_a, x0, y0)
+                land_x[i] = x0
+                land_y[i] = y0
+            if volume[i] > 0.0:
+                total += splat(
+                    h, acc, bmax, mask, use_mask, cell, x0, y0, radius[i], kind, volume[i], 1.0
+                )
+    return total
+
+
+@njit(cache=True)
+def relax(h, dep, cell, tan_a, max_sweeps):
+    """Move deposited material downhill (volume-conserving) until no node holding deposit
+    drops to an 8-neighbour by more than ``tan_a * distance`` (to ``1e-9 * cell``).
+
+    Returns the number of sweeps used (``max_sweeps`` if it did not converge)."""
+    rows, cols = h.shape
+    diag = cell * math.sqrt(2.0)
+    tol = 1e-9 * cell
+    for sweep in range(max_sweeps):
+        moved = False
+        for r in range(rows):
+            for c in range(cols):
+                for _ in range(16):
+                    if dep[r, c] <= 0.0:
+                        break
+                    best = tol
+                    br = -1
+                    bc = -1
+                    for dr in range(-1, 2):
+                        for dc in range(-1, 2):
+                            if dr == 0 and dc == 0:
+                                continue
+                            rr = r + dr
+                            cc = c + dc
+                            if rr < 0 or rr >= rows or cc < 0 or cc >= cols:
+                                continue
+                            dist = diag if (dr != 0 and dc != 0) else cell
+                            ex = h[r, c] - h[rr, cc] - tan_a * dist
+                            if ex > best:
+                                best = ex
+                                br = rr
+                                bc = cc
+                    if br < 0:
+                        break
+                    a = min(dep[r, c], 0.5 * best)
+                    if a == dep[r, c]:
+                        dep[r, c] = 0.0
+                    else:
+                        dep[r, c] -= a
+                    h[r, c] -= a
+                    h[br, bc] += a
+                    dep[br, bc] += a
+                    moved = True
+        if not moved:
+            return sweep
+    return max_sweeps

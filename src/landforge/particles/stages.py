@@ -1,0 +1,390 @@
+"""Stages ``particles.deposit``, ``particles.erode`` and ``particles.settle``.
+
+The particle-system method (seed 001): emitters release particles that fly under gravity,
+wind and drag until they hit the height field, where they deposit material (or, for
+erosion by air or water, remove it). The three stages share everything but their mode:
+``particles.deposit`` builds terrain (islands, mountains, rocky land) on whatever
+``elevation`` the recipe has so far, a flat map or a real DEM loaded with
+``input.heightmap``; ``particles.erode`` removes material where particles strike;
+``particles.settle`` lets each particle roll down slopes steeper than its angle of repose
+before it settles (sand, snow), and writes what it laid down to its own layer as well
+(``snow_depth`` by default).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Annotated, ClassVar
+
+import numpy as np
+from numpy.typing import NDArray
+from pydantic import ConfigDict, Field
+
+from landforge.core.errors import LayerError, ParameterError
+from landforge.core.layers import check_layer_name
+from landforge.core.registry import register_stage
+from landforge.core.stage import Context, Intent, LayerUse, Param, Stage
+from landforge.core.terrain import Terrain
+from landforge.noise import fbm
+from landforge.particles.emitters import (
+    Distribution,
+    DistributionKind,
+    Emitter,
+    Mobility,
+    ParticleSpec,
+    Window,
+    emit,
+)
+from landforge.particles.simulate import Bounds, Kernel, simulate_particles
+
+__all__ = ["EmitterTable", "ParticleDeposit", "ParticleErode", "ParticleSettle"]
+
+NonNeg = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+
+
+@dataclass(frozen=True, kw_only=True)
+class EmitterTable:
+    """One emitter of a particle stage, as a table of a recipe's ``emitters`` list.
+
+    The fields are those of :class:`~landforge.particles.emitters.Emitter` with
+    TOML-friendly defaults: ``position`` and ``path`` are fractions of the workspace,
+    ``height`` metres above the terrain under the emitter (above datum with
+    ``absolute``), angles in degrees (compass ``azimuth``, ``elevation`` above the
+    horizontal, ``spread`` the half-angle of the emission cone), ``speed`` m/s with a
+    normal ``speed_spread``, ``size`` the window's reach in metres (disk radius, rectangle
+    half-side or segment half-length; ``size_y`` the rectangle's other half-side, 0 = a
+    square), and either ``count`` particles or ``rate`` per second (``rate > 0`` wins)
+    emitted over ``duration`` seconds from ``start``.
+    """
+
+    __pydantic_config__: ClassVar = ConfigDict(extra="forbid")
+
+    name: str = "emitter"
+    position: tuple[Finite, Finite] = (0.5, 0.5)
+    height: Finite = 300.0
+    absolute: bool = False
+    azimuth: Annotated[float, Field(ge=0, lt=360)] = 0.0
+    elevation: Annotated[float, Field(ge=-90, le=90)] = -90.0
+    spread: Annotated[float, Field(ge=0, le=180)] = 10.0
+    speed: NonNeg = 5.0
+    speed_spread: NonNeg = 0.0
+    mobility: Mobility = Mobility.STATIC
+    velocity: tuple[Finite, Finite] = (0.0, 0.0)
+    orbit_radius: NonNeg = 100.0
+    orbit_period: Annotated[float, Field(gt=0, allow_inf_nan=False)] = 60.0
+    walk_step: NonNeg = 10.0
+    path: tuple[tuple[Finite, Finite], ...] = ()
+    path_speed: NonNeg = 10.0
+    path_loop: bool = False
+    window: Window = Window.DISK
+    size: NonNeg = 500.0
+    size_y: NonNeg = 0.0
+    count: Annotated[int, Field(ge=0)] = 10000
+    rate: NonNeg = 0.0
+    start: NonNeg = 0.0
+    duration: NonNeg = 10.0
+
+    def to_emitter(self) -> Emitter:
+        """The :class:`~landforge.particles.emitters.Emitter` this table describes."""
+        speed = (
+            Distribution(kind=DistributionKind.NORMAL, mean=self.speed, sigma=self.speed_spread,
+                         clip=(0.0, float("inf")))
+            if self.speed_spread > 0
+            else Distribution(value=self.speed)
+        )  # fmt: skip
+        return Emitter(
+            name=self.name,
+            position=self.position,
+            height=self.height,
+            absolute=self.absolute,
+            azimuth=self.azimuth,
+            elevation=self.elevation,
+            spread=self.spread,
+            speed=speed,
+            mobility=self.mobility,
+            velocity=self.velocity,
+            orbit_radius=self.orbit_radius,
+            orbit_period=self.orbit_period,
+            walk_step=self.walk_step,
+            path=self.path,
+            path_speed=self.path_speed,
+            path_loop=self.path_loop,
+            window=self.window,
+            size=self.size,
+            size_y=self.size_y if self.size_y > 0 else None,
+            rate=self.rate if self.rate > 0 else None,
+            count=None if self.rate > 0 else self.count,
+            start=self.start,
+            duration=self.duration,
+        )
+
+
+Kind = Annotated[DistributionKind, Param("Distribution: constant, uniform, normal or lognormal.")]
+
+
+def _distribution(kind: str, value: float, spread: float, low: float, high: float) -> Distribution:
+    """``value`` as one value, or per particle: uniform ``value ± spread``, normal of mean
+    ``value`` and sigma ``spread``, lognormal of median ``value`` and log-sigma ``spread``;
+    clipped to ``[low, high]``."""
+    k = DistributionKind(kind)
+    clip = (low, high)
+    if k is DistributionKind.CONSTANT or spread == 0:
+        return Distribution(value=value, clip=clip)
+    if k is DistributionKind.UNIFORM:
+        return Distribution(kind=k, low=value - spread, high=value + spread, clip=clip)
+    if k is DistributionKind.NORMAL:
+        return Distribution(kind=k, mean=value, sigma=spread, clip=clip)
+    if value <= 0:
+        raise ParameterError(f"a lognormal needs a median > 0; got {value}", key="value")
+    return Distribution(kind=k, mu=float(np.log(value)), sigma=spread, clip=clip)
+
+
+class _ParticleStage(Stage):
+    """Shared parameters and the run of the particle stages."""
+
+    uses = (
+        LayerUse("elevation", Intent.READWRITE, "Heights, with the particles' deposits."),
+        LayerUse("deposition_amount", Intent.WRITE, "Height raised by the particles, m."),
+        LayerUse("erosion_amount", Intent.WRITE, "Height removed by the particles, m."),
+    )
+    mode: ClassVar[str] = "deposit"
+
+    def check(self) -> None:
+        """Reject bad layer names and emitter tables that cannot emit."""
+        for key in ("mask", "ground_hardness", "output"):
+            name = getattr(self, key, "")
+            if name:
+                try:
+                    check_layer_name(name)
+                except ValueError:
+                    raise ParameterError(
+                        f"layer name {name!r} is not snake_case", key=key
+                    ) from None
+        if not self.emitters:  # type: ignore[attr-defined]
+            raise ParameterError("needs at least one emitter", key="emitters")
+
+    def layer_uses(self) -> tuple[LayerUse, ...]:
+        """The class contract plus the mask, hardness and output layers named."""
+        uses = list(type(self).uses)
+        if self.mask:  # type: ignore[attr-defined]
+            uses.append(LayerUse(self.mask, Intent.READ, "Where the stage acts, 0..1."))  # type: ignore[attr-defined]
+        hard = getattr(self, "ground_hardness", "")
+        if hard:
+            uses.append(LayerUse(hard, Intent.READ, "Ground hardness, 0..1."))
+        out = getattr(self, "output", "")
+        if out:
+            uses.append(LayerUse(out, Intent.WRITE, "What the particles laid down, m."))
+        return tuple(uses)
+
+    def _spec(self) -> ParticleSpec:
+        p = self
+        return ParticleSpec(
+            mass=_distribution(p.mass_distribution, p.mass, p.mass_spread, 0.0, float("inf")),  # type: ignore[attr-defined]
+            size=_distribution(p.size_distribution, p.size, p.size_spread, 1e-6, float("inf")),  # type: ignore[attr-defined]
+            hardness=_distribution("constant", p.hardness, 0.0, 0.0, 1.0),  # type: ignore[attr-defined]
+            lifetime=_distribution("constant", p.lifetime, 0.0, 1e-9, float("inf")),  # type: ignore[attr-defined]
+        )
+
+    def apply(self, terrain: Terrain, ctx: Context) -> Terrain:
+        """Emit, fly and land the particles; return the terrain with their work."""
+        self.check()
+        d = terrain.domain
+        z = terrain["elevation"]
+        rows, cols = d.shape
+        cs = d.cell_size
+        width, height = (cols - 1) * cs, (rows - 1) * cs
+        emitters = [e.to_emitter() for e in self.emitters]  # type: ignore[attr-defined]
+
+        def ground(x: NDArray[np.float64], y: NDArray[np.float64]) -> NDArray[np.float64]:
+            r = np.clip(np.rint(y / cs).astype(np.int64), 0, rows - 1)
+            c = np.clip(np.rint(x / cs).astype(np.int64), 0, cols - 1)
+            return z[r, c].astype(np.float64)
+
+        parts = emit(emitters, self._spec(), rng=ctx.rng, width=width, height=height, ground=ground)
+        mass = parts.mass
+        total = float(mass.sum())
+        volume = self.total_volume * mass / total if total > 0 else np.zeros_like(mass)  # type: ignore[attr-defined]
+        wind_x = wind_y = None
+        if self.wind_noise > 0:  # type: ignore[attr-defined]
+            kw = dict(cell_size=cs, origin=d.origin, wavelength=self.wind_wavelength, octaves=3)  # type: ignore[attr-defined]
+            wind_x = self.wind[0] + self.wind_noise * fbm(d.shape, seed=ctx.kernel_seed(), **kw)  # type: ignore[attr-defined]
+            wind_y = self.wind[1] + self.wind_noise * fbm(d.shape, seed=ctx.kernel_seed(), **kw)  # type: ignore[attr-defined]
+        mask = _layer(terrain, self.mask, "mask") if self.mask else None  # type: ignore[attr-defined]
+        hard_name = getattr(self, "ground_hardness", "")
+        hard = _layer(terrain, hard_name, "ground_hardness") if hard_name else None
+        settle = getattr(self, "settle_angle", 0.0)
+        res = simulate_particles(
+            z,
+            cell_size=cs,
+            x=parts.x,
+            y=parts.y,
+            z=parts.z,
+            vx=parts.vx,
+            vy=parts.vy,
+            vz=parts.vz,
+            mass=mass,
+            radius=parts.size,
+            volume=volume,
+            hardness=parts.hardness,
+            lifetime=parts.lifetime,
+            gravity=self.gravity,  # type: ignore[attr-defined]
+            wind=tuple(self.wind) if wind_x is None else (0.0, 0.0),  # type: ignore[attr-defined]
+            wind_x=wind_x,
+            wind_y=wind_y,
+            drag=self.drag,  # type: ignore[attr-defined]
+            dt=self.dt,  # type: ignore[attr-defined]
+            bounds=str(Bounds(self.bounds)),  # type: ignore[attr-defined]
+            mode=type(self).mode,
+            kernel=str(Kernel(self.kernel)),  # type: ignore[attr-defined]
+            settle_angle=settle if settle > 0 else None,
+            erosion_coefficient=getattr(self, "erosion_coefficient", 1e-4),
+            ground_hardness=hard,
+            mask=mask,
+            progress=ctx.progress,
+        )
+        layers = {
+            "elevation": res.elevation,
+            "deposition_amount": res.deposition,
+            "erosion_amount": res.erosion,
+        }
+        out = getattr(self, "output", "")
+        if out:
+            layers[out] = res.deposition
+        done = terrain.with_layers(**layers)
+        return done.with_history(
+            f"{self.id}: {len(parts)} particles from {len(emitters)} emitter(s): {res.landed} "
+            f"landed, {res.lost} left the workspace, {res.expired} expired; "
+            f"{res.volume:.4g} m3 {'eroded' if type(self).mode == 'erode' else 'deposited'}"
+        )
+
+
+def _layer(terrain: Terrain, name: str, key: str) -> NDArray[np.float32]:
+    if name not in terrain:
+        have = ", ".join(sorted(terrain.layers)) or "none"
+        raise LayerError(f"{key} layer {name!r} is missing (the terrain has: {have})")
+    return terrain[name]
+
+
+Emitters = Annotated[
+    tuple[EmitterTable, ...],
+    Param("Emitters, each a table (name, position, height, window, size, count, ...)."),
+]
+Mass = Annotated[float, Param("Particle mass (median for lognormal).", unit="kg", gt=0)]
+Spread = Annotated[
+    float, Param("Spread of the distribution: half-width, sigma or log-sigma.", unit="1", ge=0)
+]
+Size = Annotated[float, Param("Particle influence radius (the kernel's lambda).", unit="m", gt=0)]
+Hardness = Annotated[float, Param("Particle hardness.", unit="1", ge=0, le=1)]
+Lifetime = Annotated[float, Param("Particle lifetime in flight.", unit="s", gt=0)]
+Volume = Annotated[
+    float, Param("Volume laid down by all particles, shared by mass.", unit="m3", ge=0)
+]
+Gravity = Annotated[float, Param("Gravity.", unit="m/s2", ge=0, le=1000)]
+Wind = Annotated[tuple[float, float], Param("Constant wind (east, south).", unit="m/s")]
+WindNoise = Annotated[float, Param("Amplitude of a fBm wind field added.", unit="m/s", ge=0)]
+WindWavelength = Annotated[float, Param("Wavelength of the wind field.", unit="m", gt=0)]
+Drag = Annotated[float, Param("Linear drag toward the wind.", unit="1/s", ge=0, le=1000)]
+Dt = Annotated[float, Param("Integration time step (exact per step).", unit="s", gt=0, le=100)]
+BoundsParam = Annotated[Bounds, Param("At the workspace bounds: absorb, reflect or wrap.")]
+KernelParam = Annotated[Kernel, Param("Deposit shape: paraboloid (the paper's), gaussian or cone.")]
+MaskParam = Annotated[str, Param("Layer 0..1 limiting where the stage acts (empty = everywhere).")]
+
+
+@register_stage("particles.deposit")
+@dataclass(frozen=True, kw_only=True)
+class ParticleDeposit(_ParticleStage):
+    """Emit particles that fly and deposit material where they hit the terrain.
+
+    Wraps :func:`~landforge.particles.emitters.emit` and
+    :func:`~landforge.particles.simulate.simulate_particles`. Narrow emitter windows
+    build islands and peaks, wide ones mountain ranges and rocky land (the paper's
+    observation). ``total_volume`` m³ is shared among the particles by mass and laid down
+    with the kernel of radius ``size``, so a build does not depend on the grid's
+    resolution. Works on any ``elevation`` (flat, noise, or a real DEM).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from landforge.core import Context, Terrain
+    >>> t = Terrain.empty((32, 32), 10.0).with_layers(elevation=np.zeros((32, 32), np.float32))
+    >>> st = ParticleDeposit(emitters=(EmitterTable(size=50.0, count=200),), total_volume=1e4)
+    >>> out = st.apply(t, Context.for_step(0, "p"))
+    >>> round(float(out["deposition_amount"].sum()) * 100.0)
+    10000
+    """
+
+    emitters: Emitters = (EmitterTable(),)
+    total_volume: Volume = 1e8
+    mass: Mass = 1.0
+    mass_distribution: Kind = DistributionKind.CONSTANT
+    mass_spread: Spread = 0.0
+    size: Size = 60.0
+    size_distribution: Kind = DistributionKind.CONSTANT
+    size_spread: Spread = 0.0
+    hardness: Hardness = 0.5
+    lifetime: Lifetime = 120.0
+    gravity: Gravity = 9.81
+    wind: Wind = (0.0, 0.0)
+    wind_noise: WindNoise = 0.0
+    wind_wavelength: WindWavelength = 5000.0
+    drag: Drag = 0.0
+    dt: Dt = 0.1
+    bounds: BoundsParam = Bounds.ABSORB
+    kernel: KernelParam = Kernel.PARABOLOID
+    mask: MaskParam = ""
+
+
+@register_stage("particles.erode")
+@dataclass(frozen=True, kw_only=True)
+class ParticleErode(ParticleDeposit):
+    """Particles that remove material where they strike: erosion by air or water.
+
+    As ``particles.deposit``, but each impact removes ``erosion_coefficient x 1/2 m v²
+    x (1 - ground hardness)`` m³ with the kernel's shape (``total_volume`` is unused);
+    no cell is ever raised. ``ground_hardness`` names a 0..1 layer of the ground's
+    resistance.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from landforge.core import Context, Terrain
+    >>> t = Terrain.empty((32, 32), 10.0).with_layers(elevation=np.full((32, 32), 50, np.float32))
+    >>> out = ParticleErode(emitters=(EmitterTable(count=100),)).apply(t, Context.for_step(0, "e"))
+    >>> bool((out["elevation"] <= 50).all())
+    True
+    """
+
+    mode = "erode"
+    erosion_coefficient: Annotated[
+        float, Param("Volume removed per joule of impact energy.", unit="m3/J", ge=0)
+    ] = 1e-4
+    ground_hardness: Annotated[str, Param("Layer of ground hardness 0..1 (empty = none).")] = ""
+
+
+@register_stage("particles.settle")
+@dataclass(frozen=True, kw_only=True)
+class ParticleSettle(ParticleDeposit):
+    """Particles that roll down slopes steeper than their angle of repose, then settle.
+
+    As ``particles.deposit``, but a particle that lands on a slope steeper than
+    ``settle_angle`` rolls downhill before it settles, and no deposit is left on a slope
+    above that angle: sand, scree or snow over an existing terrain (the paper's
+    avalanche and landslide outlook). What it lays down also goes to ``output``
+    (``snow_depth`` by default), for texturing.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from landforge.core import Context, Terrain
+    >>> t = Terrain.empty((32, 32), 10.0).with_layers(elevation=np.zeros((32, 32), np.float32))
+    >>> st = ParticleSettle(emitters=(EmitterTable(size=100.0, count=200),), total_volume=1e3)
+    >>> out = st.apply(t, Context.for_step(0, "s"))
+    >>> bool(out["snow_depth"].max() > 0)
+    True
+    """
+
+    settle_angle: Annotated[
+        float, Param("Angle of repose: steeper slopes shed the deposit.", unit="deg", gt=0, lt=90)
+    ] = 35.0
+    output: Annotated[str, Param("Layer the settled depth is written to.")] = "snow_depth"

@@ -1,0 +1,93 @@
+"""The particles.* stages: volumes, modes, the deformer on a real DEM, and errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from landforge.core import Context, Terrain
+from landforge.core.errors import ParameterError
+from landforge.particles.stages import EmitterTable, ParticleDeposit, ParticleErode, ParticleSettle
+
+CS = 10.0
+
+
+def _flat(n: int = 48, level: float = 0.0) -> Terrain:
+    return Terrain.empty((n, n), CS).with_layers(elevation=np.full((n, n), level, np.float32))
+
+
+def test_deposit_lays_down_the_requested_volume() -> None:
+    em = (
+        EmitterTable(size=60.0, count=3000),
+        EmitterTable(name="b", position=(0.3, 0.3), size=60.0, count=500),
+    )
+    st = ParticleDeposit(emitters=em, total_volume=2e5, size=40.0)
+    out = st.apply(_flat(), Context.for_step(1, "p"))
+    got = float(out["deposition_amount"].astype(np.float64).sum()) * CS * CS
+    assert got == pytest.approx(2e5, rel=1e-5)
+    np.testing.assert_allclose(out["elevation"], out["deposition_amount"], atol=1e-5)
+    assert (out["erosion_amount"] == 0).all()
+    again = st.apply(_flat(), Context.for_step(1, "p"))
+    np.testing.assert_array_equal(out["elevation"], again["elevation"])
+    other = st.apply(_flat(), Context.for_step(2, "p"))
+    assert not np.array_equal(out["elevation"], other["elevation"])
+
+
+def test_erode_never_raises_and_hard_ground_resists() -> None:
+    t = _flat(level=50.0)
+    st = ParticleErode(emitters=(EmitterTable(count=2000, speed=30.0),), erosion_coefficient=1e-3)
+    out = st.apply(t, Context.for_step(1, "e"))
+    assert (out["elevation"] <= 50.0).all() and out["erosion_amount"].max() > 0
+    hard = t.with_layers(hardness=np.ones(t.domain.shape, np.float32))
+    held = ParticleErode(
+        emitters=st.emitters, erosion_coefficient=1e-3, ground_hardness="hardness"
+    ).apply(hard, Context.for_step(1, "e"))
+    assert held["erosion_amount"].max() == 0
+
+
+def test_settle_writes_its_layer_and_leaves_no_deposit_on_steep_slopes() -> None:
+    n = 48
+    yy, xx = np.mgrid[0:n, 0:n]
+    cone = (400.0 - 15.0 * np.hypot(yy - n / 2, xx - n / 2)).astype(np.float32)  # ~56 degrees
+    t = Terrain.empty((n, n), CS).with_layers(elevation=cone)
+    st = ParticleSettle(emitters=(EmitterTable(size=200.0, count=3000),), total_volume=3e4)
+    out = st.apply(t, Context.for_step(1, "s"))
+    np.testing.assert_array_equal(out["snow_depth"], out["deposition_amount"])
+    z = out["elevation"].astype(np.float64)
+    dep = out["snow_depth"] > 1e-6
+    assert dep.any()
+    tan_a = np.tan(np.radians(st.settle_angle))
+    pad = np.pad(z, 1, mode="edge")
+    drop = np.zeros_like(z)
+    for dr in (-1, 0, 1):
+        for dc in (-1, 0, 1):
+            if dr or dc:
+                nb = pad[1 + dr : 1 + dr + n, 1 + dc : 1 + dc + n]
+                drop = np.maximum(drop, (z - nb) / (CS * np.hypot(dr, dc)))
+    assert drop[dep].max() <= tan_a * (1 + 1e-6)
+
+
+def test_deformer_respects_the_mask() -> None:
+    t = _flat(level=100.0)
+    m = np.zeros(t.domain.shape, np.float32)
+    m[:, :24] = 1.0
+    st = ParticleDeposit(emitters=(EmitterTable(size=200.0, count=2000),), mask="mask")
+    out = st.apply(t.with_layers(mask=m), Context.for_step(1, "p"))
+    assert out["deposition_amount"][:, 24:].max() == 0
+    assert out["deposition_amount"][:, :24].max() > 0
+
+
+def test_errors_name_the_emitter_and_the_field() -> None:
+    with pytest.raises(ParameterError) as err:
+        ParticleDeposit.from_params({"emitters": [{"name": "ridge", "size": -5.0}]})
+    assert "ridge" in str(err.value) and "size" in str(err.value)
+    with pytest.raises(ParameterError, match="emitters"):
+        ParticleDeposit.from_params({"emitters": []})
+    with pytest.raises(ParameterError, match="mass_spread"):
+        ParticleDeposit.from_params({"mass_spread": -1.0})
+    far = (EmitterTable(name="away", position=(5.0, 5.0), size=10.0),)
+    with pytest.raises(ParameterError, match="away"):
+        ParticleDeposit(emitters=far).apply(_flat(), Context.for_step(1, "p"))
+    none = (EmitterTable(name="empty", count=0),)
+    with pytest.raises(ParameterError, match="empty"):
+        ParticleDeposit(emitters=none).apply(_flat(), Context.for_step(1, "p"))
