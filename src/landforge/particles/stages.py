@@ -140,125 +140,6 @@ def _distribution(kind: str, value: float, spread: float, low: float, high: floa
     return Distribution(kind=k, mu=float(np.log(value)), sigma=spread, clip=clip)
 
 
-class _ParticleStage(Stage):
-    """Shared parameters and the run of the particle stages."""
-
-    uses = (
-        LayerUse("elevation", Intent.READWRITE, "Heights, with the particles' deposits."),
-        LayerUse("deposition_amount", Intent.WRITE, "Height raised by the particles, m."),
-        LayerUse("erosion_amount", Intent.WRITE, "Height removed by the particles, m."),
-    )
-    mode: ClassVar[str] = "deposit"
-
-    def check(self) -> None:
-        """Reject bad layer names and emitter tables that cannot emit."""
-        for key in ("mask", "ground_hardness", "output"):
-            name = getattr(self, key, "")
-            if name:
-                try:
-                    check_layer_name(name)
-                except ValueError:
-                    raise ParameterError(
-                        f"layer name {name!r} is not snake_case", key=key
-                    ) from None
-        if not self.emitters:  # type: ignore[attr-defined]
-            raise ParameterError("needs at least one emitter", key="emitters")
-
-    def layer_uses(self) -> tuple[LayerUse, ...]:
-        """The class contract plus the mask, hardness and output layers named."""
-        uses = list(type(self).uses)
-        if self.mask:  # type: ignore[attr-defined]
-            uses.append(LayerUse(self.mask, Intent.READ, "Where the stage acts, 0..1."))  # type: ignore[attr-defined]
-        hard = getattr(self, "ground_hardness", "")
-        if hard:
-            uses.append(LayerUse(hard, Intent.READ, "Ground hardness, 0..1."))
-        out = getattr(self, "output", "")
-        if out:
-            uses.append(LayerUse(out, Intent.WRITE, "What the particles laid down, m."))
-        return tuple(uses)
-
-    def _spec(self) -> ParticleSpec:
-        p = self
-        return ParticleSpec(
-            mass=_distribution(p.mass_distribution, p.mass, p.mass_spread, 0.0, float("inf")),  # type: ignore[attr-defined]
-            size=_distribution(p.size_distribution, p.size, p.size_spread, 1e-6, float("inf")),  # type: ignore[attr-defined]
-            hardness=_distribution("constant", p.hardness, 0.0, 0.0, 1.0),  # type: ignore[attr-defined]
-            lifetime=_distribution("constant", p.lifetime, 0.0, 1e-9, float("inf")),  # type: ignore[attr-defined]
-        )
-
-    def apply(self, terrain: Terrain, ctx: Context) -> Terrain:
-        """Emit, fly and land the particles; return the terrain with their work."""
-        self.check()
-        d = terrain.domain
-        z = terrain["elevation"]
-        rows, cols = d.shape
-        cs = d.cell_size
-        width, height = (cols - 1) * cs, (rows - 1) * cs
-        emitters = [e.to_emitter() for e in self.emitters]  # type: ignore[attr-defined]
-
-        def ground(x: NDArray[np.float64], y: NDArray[np.float64]) -> NDArray[np.float64]:
-            r = np.clip(np.rint(y / cs).astype(np.int64), 0, rows - 1)
-            c = np.clip(np.rint(x / cs).astype(np.int64), 0, cols - 1)
-            return z[r, c].astype(np.float64)
-
-        parts = emit(emitters, self._spec(), rng=ctx.rng, width=width, height=height, ground=ground)
-        mass = parts.mass
-        total = float(mass.sum())
-        volume = self.total_volume * mass / total if total > 0 else np.zeros_like(mass)  # type: ignore[attr-defined]
-        wind_x = wind_y = None
-        if self.wind_noise > 0:  # type: ignore[attr-defined]
-            kw = dict(cell_size=cs, origin=d.origin, wavelength=self.wind_wavelength, octaves=3)  # type: ignore[attr-defined]
-            wind_x = self.wind[0] + self.wind_noise * fbm(d.shape, seed=ctx.kernel_seed(), **kw)  # type: ignore[attr-defined]
-            wind_y = self.wind[1] + self.wind_noise * fbm(d.shape, seed=ctx.kernel_seed(), **kw)  # type: ignore[attr-defined]
-        mask = _layer(terrain, self.mask, "mask") if self.mask else None  # type: ignore[attr-defined]
-        hard_name = getattr(self, "ground_hardness", "")
-        hard = _layer(terrain, hard_name, "ground_hardness") if hard_name else None
-        settle = getattr(self, "settle_angle", 0.0)
-        res = simulate_particles(
-            z,
-            cell_size=cs,
-            x=parts.x,
-            y=parts.y,
-            z=parts.z,
-            vx=parts.vx,
-            vy=parts.vy,
-            vz=parts.vz,
-            mass=mass,
-            radius=parts.size,
-            volume=volume,
-            hardness=parts.hardness,
-            lifetime=parts.lifetime,
-            gravity=self.gravity,  # type: ignore[attr-defined]
-            wind=tuple(self.wind) if wind_x is None else (0.0, 0.0),  # type: ignore[attr-defined]
-            wind_x=wind_x,
-            wind_y=wind_y,
-            drag=self.drag,  # type: ignore[attr-defined]
-            dt=self.dt,  # type: ignore[attr-defined]
-            bounds=str(Bounds(self.bounds)),  # type: ignore[attr-defined]
-            mode=type(self).mode,
-            kernel=str(Kernel(self.kernel)),  # type: ignore[attr-defined]
-            settle_angle=settle if settle > 0 else None,
-            erosion_coefficient=getattr(self, "erosion_coefficient", 1e-4),
-            ground_hardness=hard,
-            mask=mask,
-            progress=ctx.progress,
-        )
-        layers = {
-            "elevation": res.elevation,
-            "deposition_amount": res.deposition,
-            "erosion_amount": res.erosion,
-        }
-        out = getattr(self, "output", "")
-        if out:
-            layers[out] = res.deposition
-        done = terrain.with_layers(**layers)
-        return done.with_history(
-            f"{self.id}: {len(parts)} particles from {len(emitters)} emitter(s): {res.landed} "
-            f"landed, {res.lost} left the workspace, {res.expired} expired; "
-            f"{res.volume:.4g} m3 {'eroded' if type(self).mode == 'erode' else 'deposited'}"
-        )
-
-
 def _layer(terrain: Terrain, name: str, key: str) -> NDArray[np.float32]:
     if name not in terrain:
         have = ", ".join(sorted(terrain.layers)) or "none"
@@ -293,7 +174,7 @@ MaskParam = Annotated[str, Param("Layer 0..1 limiting where the stage acts (empt
 
 @register_stage("particles.deposit")
 @dataclass(frozen=True, kw_only=True)
-class ParticleDeposit(_ParticleStage):
+class ParticleDeposit(Stage):
     """Emit particles that fly and deposit material where they hit the terrain.
 
     Wraps :func:`~landforge.particles.emitters.emit` and
@@ -333,6 +214,128 @@ class ParticleDeposit(_ParticleStage):
     bounds: BoundsParam = Bounds.ABSORB
     kernel: KernelParam = Kernel.PARABOLOID
     mask: MaskParam = ""
+
+    uses = (
+        LayerUse("elevation", Intent.READWRITE, "Heights, with the particles' deposits."),
+        LayerUse("deposition_amount", Intent.WRITE, "Height raised by the particles, m."),
+        LayerUse("erosion_amount", Intent.WRITE, "Height removed by the particles, m."),
+    )
+    mode: ClassVar[str] = "deposit"
+
+    def check(self) -> None:
+        """Reject bad layer names and emitter tables that cannot emit."""
+        for key in ("mask", "ground_hardness", "output"):
+            name = getattr(self, key, "")
+            if name:
+                try:
+                    check_layer_name(name)
+                except ValueError:
+                    raise ParameterError(
+                        f"layer name {name!r} is not snake_case", key=key
+                    ) from None
+        if not self.emitters:
+            raise ParameterError("needs at least one emitter", key="emitters")
+
+    def layer_uses(self) -> tuple[LayerUse, ...]:
+        """The class contract plus the mask, hardness and output layers named."""
+        uses = list(type(self).uses)
+        if self.mask:
+            uses.append(LayerUse(self.mask, Intent.READ, "Where the stage acts, 0..1."))
+        hard = getattr(self, "ground_hardness", "")
+        if hard:
+            uses.append(LayerUse(hard, Intent.READ, "Ground hardness, 0..1."))
+        out = getattr(self, "output", "")
+        if out:
+            uses.append(LayerUse(out, Intent.WRITE, "What the particles laid down, m."))
+        return tuple(uses)
+
+    def _spec(self) -> ParticleSpec:
+        p = self
+        return ParticleSpec(
+            mass=_distribution(p.mass_distribution, p.mass, p.mass_spread, 0.0, float("inf")),
+            size=_distribution(p.size_distribution, p.size, p.size_spread, 1e-6, float("inf")),
+            hardness=_distribution("constant", p.hardness, 0.0, 0.0, 1.0),
+            lifetime=_distribution("constant", p.lifetime, 0.0, 1e-9, float("inf")),
+        )
+
+    def apply(self, terrain: Terrain, ctx: Context) -> Terrain:
+        """Emit, fly and land the particles; return the terrain with their work."""
+        self.check()
+        d = terrain.domain
+        z = terrain["elevation"]
+        rows, cols = d.shape
+        cs = d.cell_size
+        width, height = (cols - 1) * cs, (rows - 1) * cs
+        emitters = [e.to_emitter() for e in self.emitters]
+
+        def ground(x: NDArray[np.float64], y: NDArray[np.float64]) -> NDArray[np.float64]:
+            r = np.clip(np.rint(y / cs).astype(np.int64), 0, rows - 1)
+            c = np.clip(np.rint(x / cs).astype(np.int64), 0, cols - 1)
+            return z[r, c].astype(np.float64)
+
+        parts = emit(emitters, self._spec(), rng=ctx.rng, width=width, height=height, ground=ground)
+        mass = parts.mass
+        total = float(mass.sum())
+        volume = self.total_volume * mass / total if total > 0 else np.zeros_like(mass)
+        wind_x = wind_y = None
+        if self.wind_noise > 0:
+
+            def field(base: float) -> NDArray[np.float32]:
+                seed = ctx.kernel_seed()
+                noise = fbm(
+                    d.shape, cell_size=cs, origin=d.origin, wavelength=self.wind_wavelength,
+                    octaves=3, seed=seed,
+                )  # fmt: skip
+                return (base + self.wind_noise * noise).astype(np.float32)
+
+            wind_x, wind_y = field(self.wind[0]), field(self.wind[1])
+        mask = _layer(terrain, self.mask, "mask") if self.mask else None
+        hard_name = getattr(self, "ground_hardness", "")
+        hard = _layer(terrain, hard_name, "ground_hardness") if hard_name else None
+        settle = getattr(self, "settle_angle", 0.0)
+        res = simulate_particles(
+            z,
+            cell_size=cs,
+            x=parts.x,
+            y=parts.y,
+            z=parts.z,
+            vx=parts.vx,
+            vy=parts.vy,
+            vz=parts.vz,
+            mass=mass,
+            radius=parts.size,
+            volume=volume,
+            hardness=parts.hardness,
+            lifetime=parts.lifetime,
+            gravity=self.gravity,
+            wind=(self.wind[0], self.wind[1]) if wind_x is None else (0.0, 0.0),
+            wind_x=wind_x,
+            wind_y=wind_y,
+            drag=self.drag,
+            dt=self.dt,
+            bounds=str(Bounds(self.bounds)),
+            mode=type(self).mode,
+            kernel=str(Kernel(self.kernel)),
+            settle_angle=settle if settle > 0 else None,
+            erosion_coefficient=getattr(self, "erosion_coefficient", 1e-4),
+            ground_hardness=hard,
+            mask=mask,
+            progress=ctx.progress,
+        )
+        layers = {
+            "elevation": res.elevation,
+            "deposition_amount": res.deposition,
+            "erosion_amount": res.erosion,
+        }
+        out = getattr(self, "output", "")
+        if out:
+            layers[out] = res.deposition
+        done = terrain.with_layers(**layers)
+        return done.with_history(
+            f"{self.id}: {len(parts)} particles from {len(emitters)} emitter(s): {res.landed} "
+            f"landed, {res.lost} left the workspace, {res.expired} expired; "
+            f"{res.volume:.4g} m3 {'eroded' if type(self).mode == 'erode' else 'deposited'}"
+        )
 
 
 @register_stage("particles.erode")
