@@ -53,6 +53,11 @@ _SPECS = [
     LayerSpec("erosion_amount", "m", "Height removed by an erosion stage."),
     LayerSpec("deposition_amount", "m", "Height deposited by an erosion stage."),
     LayerSpec("detail", "m", "Secondary height field to be combined with elevation."),
+    LayerSpec("flow_speed", "m/s", "Speed of the water flowing over a cell (shallow water)."),
+    LayerSpec("snow_depth", "m", "Depth of settled snow (particles.settle)."),
+    LayerSpec("euler_layer", "m", "Height contribution of the Euler flow layer (hydro.euler)."),
+    LayerSpec("burgers_layer", "m", "Height contribution of the Burgers layer (hydro.burgers)."),
+    LayerSpec("kdv_layer", "m", "Height contribution of the KdV soliton layer (hydro.kdv)."),
 ]
 
 LAYERS: dict[str, LayerSpec] = {spec.name: spec for spec in _SPECS}
