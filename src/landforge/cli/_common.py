@@ -20,6 +20,29 @@ stderr = Console(stderr=True)
 quiet_option = click.option("-q", "--quiet", is_flag=True, help="No progress bar or summary.")
 
 
+def recipe_overrides(command: Any) -> Any:
+    """The ``--size``, ``--cell-size`` and ``--set`` options of the commands that run a
+    recipe (``generate``, ``batch``), passed on as ``size``, ``cell_size`` and
+    ``overrides``."""
+    for option in reversed(
+        (
+            click.option("--size", help="Grid size ROWS or ROWSxCOLS, overriding the recipe's."),
+            click.option(
+                "--cell-size", type=float, help="Cell size in metres, overriding the recipe's."
+            ),
+            click.option(
+                "--set",
+                "overrides",
+                multiple=True,
+                metavar="ID.PARAM=VALUE",
+                help="Override one step parameter; repeatable. Values are TOML.",
+            ),
+        )
+    ):
+        command = option(command)
+    return command
+
+
 def parse_size(text: str) -> tuple[int, int]:
     """``"1024"`` or ``"512x1024"`` (rows x cols) to a shape tuple."""
     parts = text.lower().replace("×", "x").split("x")

@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
-from landforge.cli._common import build_recipe, quiet_option, stderr
+from landforge.cli._common import build_recipe, quiet_option, recipe_overrides, stderr
 from landforge.core.errors import InputFileError, ParameterError
 from landforge.recipe import Recipe, dump_recipe, resolve_recipe, run
 
@@ -330,15 +330,7 @@ def _run_seeds(
     "(a name ending in .csv or .png writes only that file).",
 )
 @histogram_options(default_unit=True)
-@click.option("--size", help="Grid size ROWS or ROWSxCOLS, overriding the recipe's.")
-@click.option("--cell-size", type=float, help="Cell size in metres, overriding the recipe's.")
-@click.option(
-    "--set",
-    "overrides",
-    multiple=True,
-    metavar="ID.PARAM=VALUE",
-    help="Override one step parameter; repeatable. Values are TOML.",
-)
+@recipe_overrides
 @click.option(
     "--keep",
     type=click.Path(file_okay=False),

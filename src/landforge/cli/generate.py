@@ -11,7 +11,13 @@ from pathlib import Path
 import click
 from rich.table import Table
 
-from landforge.cli._common import StepProgress, build_recipe, quiet_option, stderr
+from landforge.cli._common import (
+    StepProgress,
+    build_recipe,
+    quiet_option,
+    recipe_overrides,
+    stderr,
+)
 from landforge.core.errors import InputFileError, ParameterError
 from landforge.recipe import dump_recipe, resolve_recipe, run
 
@@ -75,15 +81,7 @@ def _timings_table(timings: list[dict[str, object]]) -> Table:
     "--preset", "-p", help="A shipped preset (see `landforge presets`); default 'default'."
 )
 @click.option("--seed", type=int, help="Root seed, overriding the recipe's.")
-@click.option("--size", help="Grid size ROWS or ROWSxCOLS, overriding the recipe's.")
-@click.option("--cell-size", type=float, help="Cell size in metres, overriding the recipe's.")
-@click.option(
-    "--set",
-    "overrides",
-    multiple=True,
-    metavar="ID.PARAM=VALUE",
-    help="Override one step parameter; repeatable. Values are TOML.",
-)
+@recipe_overrides
 @click.option(
     "--format",
     "formats",
