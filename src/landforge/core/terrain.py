@@ -176,6 +176,24 @@ class Terrain:
             have = ", ".join(sorted(self.layers)) or "none"
             raise LayerError(f"terrain has no layer '{name}' (layers: {have})") from None
 
+    def named(self, name: str, key: str) -> NDArray[np.float32]:
+        """The layer that the parameter ``key`` names; a missing one is a
+        :class:`~landforge.core.errors.LayerError` naming the parameter and the layers there are.
+
+        Examples
+        --------
+        >>> from landforge.core.errors import LayerError
+        >>> try:
+        ...     Terrain.empty((2, 2)).named("mask", "density_layer")
+        ... except LayerError as e:
+        ...     print(e)
+        density_layer layer 'mask' is missing (the terrain has: none)
+        """
+        if name not in self.layers:
+            have = ", ".join(sorted(self.layers)) or "none"
+            raise LayerError(f"{key} layer {name!r} is missing (the terrain has: {have})")
+        return self.layers[name]
+
     def __contains__(self, name: object) -> bool:
         return name in self.layers
 

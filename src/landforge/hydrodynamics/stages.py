@@ -16,7 +16,7 @@ from typing import Annotated
 import numpy as np
 from numpy.typing import NDArray
 
-from landforge.core.errors import LayerError, ParameterError
+from landforge.core.errors import ParameterError
 from landforge.core.layers import check_layer_name
 from landforge.core.registry import register_stage
 from landforge.core.stage import Context, Intent, LayerUse, Param, Stage
@@ -69,13 +69,6 @@ def _check_name(key: str, name: str, *, empty: bool) -> None:
         ) from None
 
 
-def _layer(terrain: Terrain, name: str, key: str) -> NDArray[np.float32]:
-    if name not in terrain:
-        have = ", ".join(sorted(terrain.layers)) or "none"
-        raise LayerError(f"{key} layer {name!r} is missing (the terrain has: {have})")
-    return terrain[name]
-
-
 def _noise(
     terrain: Terrain, ctx: Context, wavelength: float, octaves: int = 6
 ) -> NDArray[np.float32]:
@@ -125,7 +118,7 @@ class _HydroLayer(Stage):
         mode = BlendMode(self.blend)  # type: ignore[attr-defined]
         mask = None
         if mode is BlendMode.LERP and self.mask:  # type: ignore[attr-defined]
-            mask = _layer(terrain, self.mask, "mask")  # type: ignore[attr-defined]
+            mask = terrain.named(self.mask, "mask")  # type: ignore[attr-defined]
         z = blend_heights(
             terrain["elevation"],
             c,
@@ -239,7 +232,7 @@ class EulerLayer(_HydroLayer):
         u = (u * scale).astype(np.float32)
         v = (v * scale).astype(np.float32)
         if self.density_layer:
-            rho = np.clip(_layer(terrain, self.density_layer, "density_layer"), 0, 1)
+            rho = np.clip(terrain.named(self.density_layer, "density_layer"), 0, 1)
         else:
             rho = 0.5 * (_noise(terrain, ctx, self.density_wavelength) + 1.0)
         res = simulate_euler(
@@ -327,7 +320,7 @@ class BurgersLayer(_HydroLayer):
         self.check()
         cs = terrain.domain.cell_size
         if self.source:
-            u0 = _layer(terrain, self.source, "source").astype(np.float32)
+            u0 = terrain.named(self.source, "source").astype(np.float32)
         else:
             u0 = (self.height * _noise(terrain, ctx, self.wavelength, self.octaves)).astype(
                 np.float32
@@ -477,7 +470,7 @@ class KdVLayer(_HydroLayer):
         elif init is KdVInit.NOISE:
             u0 = _noise(terrain, ctx, self.wavelength, 4)
         else:
-            u0 = _layer(terrain, self.source, "source") / np.float32(self.height)
+            u0 = terrain.named(self.source, "source") / np.float32(self.height)
         u = kdv_layer(
             np.asarray(u0, np.float32),
             cell_size=d.cell_size,
@@ -585,7 +578,7 @@ class ShallowWater(Stage):
     def apply(self, terrain: Terrain, ctx: Context) -> Terrain:
         """Return the eroded terrain with the water, sediment and speed layers."""
         self.check()
-        h = _layer(terrain, self.hardness, "hardness") if self.hardness else None
+        h = terrain.named(self.hardness, "hardness") if self.hardness else None
         r = simulate_shallow_water(
             terrain["elevation"],
             cell_size=terrain.domain.cell_size,

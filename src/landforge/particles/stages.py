@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 from pydantic import ConfigDict, Field
 
-from landforge.core.errors import LayerError, ParameterError
+from landforge.core.errors import ParameterError
 from landforge.core.layers import check_layer_name
 from landforge.core.registry import register_stage
 from landforge.core.stage import Context, Intent, LayerUse, Param, Stage
@@ -138,13 +138,6 @@ def _distribution(kind: str, value: float, spread: float, low: float, high: floa
     if value <= 0:
         raise ParameterError(f"a lognormal needs a median > 0; got {value}", key="value")
     return Distribution(kind=k, mu=float(np.log(value)), sigma=spread, clip=clip)
-
-
-def _layer(terrain: Terrain, name: str, key: str) -> NDArray[np.float32]:
-    if name not in terrain:
-        have = ", ".join(sorted(terrain.layers)) or "none"
-        raise LayerError(f"{key} layer {name!r} is missing (the terrain has: {have})")
-    return terrain[name]
 
 
 Emitters = Annotated[
@@ -289,9 +282,9 @@ class ParticleDeposit(Stage):
                 return (base + self.wind_noise * noise).astype(np.float32)
 
             wind_x, wind_y = field(self.wind[0]), field(self.wind[1])
-        mask = _layer(terrain, self.mask, "mask") if self.mask else None
+        mask = terrain.named(self.mask, "mask") if self.mask else None
         hard_name = getattr(self, "ground_hardness", "")
-        hard = _layer(terrain, hard_name, "ground_hardness") if hard_name else None
+        hard = terrain.named(hard_name, "ground_hardness") if hard_name else None
         settle = getattr(self, "settle_angle", 0.0)
         res = simulate_particles(
             z,
