@@ -91,3 +91,17 @@ def test_errors_name_the_emitter_and_the_field() -> None:
     none = (EmitterTable(name="empty", count=0),)
     with pytest.raises(ParameterError, match="empty"):
         ParticleDeposit(emitters=none).apply(_flat(), Context.for_step(1, "p"))
+
+
+def test_recipe_validation_rejects_an_emitter_outside_the_map_before_any_step_runs() -> None:
+    from landforge.recipe.model import Recipe, Step
+    from landforge.recipe.validate import validate
+
+    far = {"emitters": [{"name": "away", "position": [3.0, 0.5], "size": 100.0}]}
+    recipe = Recipe(steps=(Step("base", "noise.fbm"), Step("p", "particles.deposit", far)))
+    with pytest.raises(ParameterError) as err:
+        validate(recipe)
+    assert err.value.step == "p" and "away" in str(err.value)
+    empty = {"emitters": [{"name": "none", "count": 0}]}
+    with pytest.raises(ParameterError, match="none"):
+        validate(Recipe(steps=(Step("base", "noise.fbm"), Step("p", "particles.deposit", empty))))

@@ -24,7 +24,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
 
 from landforge.core.errors import ParameterError
 from landforge.core.rng import step_rng
-from landforge.core.terrain import Terrain
+from landforge.core.terrain import RasterDomain, Terrain
 
 __all__ = [
     "Context",
@@ -302,6 +302,12 @@ class Stage:
         """Raise :class:`ParameterError` for parameter combinations that per-field bounds
         cannot express (e.g. ``min >= max``). Called by :meth:`from_params`; no-op by default.
         """
+        return None
+
+    def check_domain(self, domain: RasterDomain) -> None:
+        """Raise :class:`ParameterError` for parameters that cannot work on ``domain``
+        (e.g. an emitter placed outside it). Called by recipe validation, before any step
+        runs; no-op by default."""
         return None
 
     def to_params(self) -> dict[str, Any]:

@@ -24,7 +24,7 @@ from landforge.core.errors import ParameterError
 from landforge.core.layers import check_layer_name
 from landforge.core.registry import register_stage
 from landforge.core.stage import Context, Intent, LayerUse, Param, Stage
-from landforge.core.terrain import Terrain
+from landforge.core.terrain import RasterDomain, Terrain
 from landforge.noise import fbm
 from landforge.particles.emitters import (
     Distribution,
@@ -33,7 +33,9 @@ from landforge.particles.emitters import (
     Mobility,
     ParticleSpec,
     Window,
+    check_emitter,
     emit,
+    particle_count,
 )
 from landforge.particles.simulate import Bounds, Kernel, simulate_particles
 
@@ -228,6 +230,16 @@ class ParticleDeposit(Stage):
                     ) from None
         if not self.emitters:
             raise ParameterError("needs at least one emitter", key="emitters")
+
+    def check_domain(self, domain: RasterDomain) -> None:
+        """Reject emitters whose window lies outside the workspace of ``domain`` or that
+        emit no particle (before any step of the recipe runs)."""
+        rows, cols = domain.shape
+        width, height = (cols - 1) * domain.cell_size, (rows - 1) * domain.cell_size
+        for i, table in enumerate(self.emitters):
+            emitter = table.to_emitter()
+            check_emitter(emitter, width=width, height=height, index=i)
+            particle_count(emitter, index=i)
 
     def layer_uses(self) -> tuple[LayerUse, ...]:
         """The class contract plus the mask, hardness and output layers named."""

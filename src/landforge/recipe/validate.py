@@ -10,7 +10,7 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-from landforge.core.errors import RecipeError
+from landforge.core.errors import ParameterError, RecipeError
 from landforge.core.layers import check_layer_name
 from landforge.core.registry import get_stage
 from landforge.core.stage import Stage
@@ -99,7 +99,7 @@ def validate(recipe: Recipe, *, initial_layers: tuple[str, ...] = ()) -> list[Re
     """
     if not recipe.steps:
         raise RecipeError("the recipe has no steps; add at least one [[steps]] table", key="steps")
-    recipe.domain.to_domain()
+    domain = recipe.domain.to_domain()
     seen: set[str] = set()
     available = set(initial_layers)
     out = []
@@ -117,6 +117,10 @@ def validate(recipe: Recipe, *, initial_layers: tuple[str, ...] = ()) -> list[Re
         except RecipeError as exc:
             raise type(exc)(exc.detail, step=step.id, key="use") from None
         stage = cls.from_params(step.params, step=step.id)
+        try:
+            stage.check_domain(domain)
+        except ParameterError as exc:
+            raise ParameterError(exc.detail, step=step.id, key=exc.key) from None
         uses = stage.layer_uses()
         read_names = tuple(u.name for u in uses if u.reads)
         write_names = tuple(u.name for u in uses if u.writes)
