@@ -105,3 +105,38 @@ def test_recipe_validation_rejects_an_emitter_outside_the_map_before_any_step_ru
     empty = {"emitters": [{"name": "none", "count": 0}]}
     with pytest.raises(ParameterError, match="none"):
         validate(Recipe(steps=(Step("base", "noise.fbm"), Step("p", "particles.deposit", empty))))
+
+
+def test_a_gust_shifts_each_landing_by_the_analytic_drift() -> None:
+    """On flat ground the fall time T does not depend on the horizontal wind, so a gust g
+    moves the landing point by g (T - (1 - e^(-kT)) / k) under linear drag k."""
+    from landforge.particles.simulate import simulate_particles
+
+    n, k, h0 = 5, 0.4, 300.0
+    gust = np.array([0.0, 2.0, -3.0, 5.0, 1.5])
+    kw = dict(cell_size=CS, y=np.full(n, 240.0), z=h0, vx=0.0, vy=0.0, vz=0.0, mass=1.0,
+              radius=20.0, volume=1.0, lifetime=600.0, drag=k, dt=0.1)  # fmt: skip
+    flat = np.zeros((64, 64), np.float32)
+    r = simulate_particles(flat, x=np.full(n, 100.0), gust_x=gust, **kw)
+    # fall time under drag: z(T) = h0 - g/k (T - (1 - e^(-kT)) / k) = 0
+    g = 9.81
+    t = 10.0
+    for _ in range(60):
+        f = h0 - g / k * (t - (1 - np.exp(-k * t)) / k)
+        t -= f / (-g / k * (1 - np.exp(-k * t)))
+    drift = t - (1 - np.exp(-k * t)) / k
+    np.testing.assert_allclose(r.land_x - r.land_x[0], gust * drift, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(r.land_y, 240.0, atol=1e-9)
+
+
+def test_gusts_scatter_the_deposit_and_zero_changes_nothing() -> None:
+    em = (EmitterTable(size=20.0, count=2000),)
+    base = ParticleDeposit(emitters=em, drag=0.5, size=30.0).apply(
+        _flat(), Context.for_step(1, "p")
+    )
+    same = ParticleDeposit(emitters=em, drag=0.5, size=30.0, gusts=0.0)
+    np.testing.assert_array_equal(same.apply(_flat(), Context.for_step(1, "p"))["elevation"],
+                                  base["elevation"])  # fmt: skip
+    windy = ParticleDeposit(emitters=em, drag=0.5, size=30.0, gusts=3.0)
+    out = windy.apply(_flat(), Context.for_step(1, "p"))["deposition_amount"]
+    assert np.count_nonzero(out > 1e-9) > 1.2 * np.count_nonzero(base["deposition_amount"] > 1e-9)

@@ -404,9 +404,9 @@ def _fly(
             q1, q2 = _phis(k * hstep)
             e = hstep * q1
             f = hstep * hstep * q2
-        if use_field:
-            wx = surface(wfx, inv, x, y)
-            wy = surface(wfy, inv, x, y)
+        if use_field:  # the field plus the particle's constant part (wind and gust)
+            wx = surface(wfx, inv, x, y) + wind_x
+            wy = surface(wfy, inv, x, y) + wind_y
         ax = k * wx
         ay = k * wy
         ek = 1.0 - k * e
@@ -480,6 +480,8 @@ def fly_batch(
     drag,
     wind_x,
     wind_y,
+    gust_x,
+    gust_y,
     wfx,
     wfy,
     use_field,
@@ -490,7 +492,10 @@ def fly_batch(
     land_y,
     speed2,
 ):
-    """Phase 1: every particle of the batch against the surface ``h`` (read only)."""
+    """Phase 1: every particle of the batch against the surface ``h`` (read only).
+
+    ``gust_x``/``gust_y`` (one value per particle) add to the wind over that particle's
+    whole flight."""
     rows, cols = h.shape
     xmax = (cols - 1) / inv
     ymax = (rows - 1) / inv
@@ -515,8 +520,8 @@ def fly_batch(
             life[i],
             gravity,
             drag,
-            wind_x,
-            wind_y,
+            wind_x + gust_x[i],
+            wind_y + gust_y[i],
             wfx,
             wfy,
             use_field,

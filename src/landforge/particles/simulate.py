@@ -202,6 +202,8 @@ def simulate_particles(
     wind: tuple[float, float] = (0.0, 0.0),
     wind_x: ArrayLike | None = None,
     wind_y: ArrayLike | None = None,
+    gust_x: ArrayLike | None = None,
+    gust_y: ArrayLike | None = None,
     drag: float = 0.0,
     dt: float = 0.05,
     bounds: str = "absorb",
@@ -244,8 +246,11 @@ def simulate_particles(
     wind : (float, float)
         Constant wind (east, south), m/s. Ignored where ``wind_x``/``wind_y`` are given.
     wind_x, wind_y : (rows, cols) arrays, optional
-        Wind field (m/s), sampled bilinearly at the particle at the start of each step.
-        Give both or neither.
+        Wind field (m/s), sampled bilinearly at the particle at the start of each step
+        and added to ``wind``. Give both or neither.
+    gust_x, gust_y : float or (n,) arrays, optional
+        A gust per particle (m/s, east and south), added to the wind over that
+        particle's whole flight: the wind of the moment it flew in (0 = none).
     drag : float
         Linear drag rate, 1/s, >= 0: acceleration ``-drag * (v - wind)``.
     dt : float
@@ -335,6 +340,8 @@ def simulate_particles(
         key = "wind_y" if wind_y is None else "wind_x"
         raise ParameterError("wind_x and wind_y must be given together", key=key)
     use_field = wind_x is not None
+    pgx = _per_particle("gust_x", 0.0 if gust_x is None else gust_x, n, -math.inf)
+    pgy = _per_particle("gust_y", 0.0 if gust_y is None else gust_y, n, -math.inf)
     wfx = _grid("wind_x", wind_x, shape)
     wfy = _grid("wind_y", wind_y, shape)
     k = _scalar("drag", drag, 0.0)
@@ -378,7 +385,8 @@ def simulate_particles(
         s = slice(b0, min(n, b0 + nb))
         _k.fly_batch(
             h, bmax, inv, px[s], py[s], pz[s], pvx[s], pvy[s], pvz[s], plife[s], g, k, wx, wy,
-            wfx, wfy, use_field, step, bounds_code, status[s], land_x[s], land_y[s], speed2[s],
+            pgx[s], pgy[s], wfx, wfy, use_field, step, bounds_code, status[s], land_x[s],
+            land_y[s], speed2[s],
         )  # fmt: skip
         total += _k.deposit_batch(
             h, acc, bmax, msk, mask is not None, ghard, ground_hardness is not None, cs,

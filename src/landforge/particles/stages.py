@@ -160,6 +160,10 @@ Gravity = Annotated[float, Param("Gravity.", unit="m/s2", ge=0, le=1000)]
 Wind = Annotated[tuple[float, float], Param("Constant wind (east, south).", unit="m/s")]
 WindNoise = Annotated[float, Param("Amplitude of a fBm wind field added.", unit="m/s", ge=0)]
 WindWavelength = Annotated[float, Param("Wavelength of the wind field.", unit="m", gt=0)]
+Gusts = Annotated[
+    float,
+    Param("Sigma of a gust per particle, east and south, over its flight.", unit="m/s", ge=0),
+]
 Drag = Annotated[float, Param("Linear drag toward the wind.", unit="1/s", ge=0, le=1000)]
 Dt = Annotated[float, Param("Integration time step (exact per step).", unit="s", gt=0, le=100)]
 BoundsParam = Annotated[Bounds, Param("At the workspace bounds: absorb, reflect or wrap.")]
@@ -204,6 +208,7 @@ class ParticleDeposit(Stage):
     wind: Wind = (0.0, 0.0)
     wind_noise: WindNoise = 0.0
     wind_wavelength: WindWavelength = 5000.0
+    gusts: Gusts = 0.0
     drag: Drag = 0.0
     dt: Dt = 0.1
     bounds: BoundsParam = Bounds.ABSORB
@@ -294,6 +299,10 @@ class ParticleDeposit(Stage):
                 return (base + self.wind_noise * noise).astype(np.float32)
 
             wind_x, wind_y = field(self.wind[0]), field(self.wind[1])
+        gust_x = gust_y = None
+        if self.gusts > 0:  # drawn after everything else, so gusts = 0 changes nothing
+            gust_x = ctx.rng.normal(0.0, self.gusts, len(parts))
+            gust_y = ctx.rng.normal(0.0, self.gusts, len(parts))
         mask = terrain.named(self.mask, "mask") if self.mask else None
         hard_name = getattr(self, "ground_hardness", "")
         hard = terrain.named(hard_name, "ground_hardness") if hard_name else None
@@ -316,6 +325,8 @@ class ParticleDeposit(Stage):
             wind=(self.wind[0], self.wind[1]) if wind_x is None else (0.0, 0.0),
             wind_x=wind_x,
             wind_y=wind_y,
+            gust_x=gust_x,
+            gust_y=gust_y,
             drag=self.drag,
             dt=self.dt,
             bounds=str(Bounds(self.bounds)),
