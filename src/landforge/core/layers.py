@@ -9,7 +9,9 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
-__all__ = ["LAYERS", "LayerSpec", "check_layer_name"]
+from landforge.core.errors import ParameterError
+
+__all__ = ["LAYERS", "LayerSpec", "check_layer_name", "check_layer_param"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -77,3 +79,26 @@ def check_layer_name(name: str) -> str:
     if not isinstance(name, str) or not _NAME.match(name):
         raise ValueError(f"layer name {name!r} is not snake_case (allowed: [a-z][a-z0-9_]*)")
     return name
+
+
+def check_layer_param(key: str, name: str, *, optional: bool = False) -> None:
+    """Raise :class:`~landforge.core.errors.ParameterError` (naming the parameter ``key``)
+    if the layer name a stage parameter holds is not snake_case; ``optional`` allows the
+    empty name, which stages read as "no layer".
+
+    Examples
+    --------
+    >>> from landforge.core.errors import ParameterError
+    >>> check_layer_param("mask", "", optional=True)
+    >>> try:
+    ...     check_layer_param("mask", "My Mask")
+    ... except ParameterError as e:
+    ...     print(e)
+    key 'mask': layer name 'My Mask' is not snake_case (allowed: [a-z][a-z0-9_]*)
+    """
+    if optional and not name:
+        return
+    if not _NAME.match(name):
+        raise ParameterError(
+            f"layer name {name!r} is not snake_case (allowed: [a-z][a-z0-9_]*)", key=key
+        )

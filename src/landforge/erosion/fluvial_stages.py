@@ -10,7 +10,7 @@ from typing import Annotated
 import numpy as np
 
 from landforge.core.errors import LayerError, ParameterError
-from landforge.core.layers import check_layer_name
+from landforge.core.layers import check_layer_param
 from landforge.core.registry import register_stage
 from landforge.core.stage import Context, Intent, LayerUse, Param, Stage
 from landforge.core.terrain import Terrain
@@ -38,14 +38,7 @@ class StreamPowerLayers:
 
     def _check_layer_names(self) -> None:
         for key in ("uplift_layer", "erodibility_layer"):
-            name = getattr(self, key)
-            if name:
-                try:
-                    check_layer_name(name)
-                except ValueError:
-                    raise ParameterError(
-                        f"layer name {name!r} is not snake_case", key=key
-                    ) from None
+            check_layer_param(key, getattr(self, key), optional=True)
 
     def layer_uses(self) -> tuple[LayerUse, ...]:
         """The class contract plus the named uplift / erodibility layers."""

@@ -15,8 +15,8 @@ from typing import Annotated
 import numpy as np
 from numpy.typing import NDArray
 
-from landforge.core.errors import LayerError, ParameterError
-from landforge.core.layers import check_layer_name
+from landforge.core.errors import LayerError
+from landforge.core.layers import check_layer_param
 from landforge.core.registry import register_stage
 from landforge.core.stage import Context, Intent, LayerUse, Param, Stage
 from landforge.core.terrain import Terrain
@@ -81,13 +81,7 @@ class ThermalErosion(Stage):
 
     def check(self) -> None:
         """Reject a ``hardness`` name that is not a snake_case layer name."""
-        if self.hardness:
-            try:
-                check_layer_name(self.hardness)
-            except ValueError:
-                raise ParameterError(
-                    f"layer name {self.hardness!r} is not snake_case", key="hardness"
-                ) from None
+        check_layer_param("hardness", self.hardness, optional=True)
 
     def layer_uses(self) -> tuple[LayerUse, ...]:
         """The class contract, the amounts, and the ``hardness`` layer when one is named."""

@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from landforge.core.errors import ParameterError
-from landforge.core.layers import check_layer_name
+from landforge.core.layers import check_layer_param
 from landforge.core.registry import register_stage
 from landforge.core.stage import Context, Intent, LayerUse, Param, Stage
 from landforge.core.terrain import Terrain
@@ -59,14 +59,7 @@ MaskParam = Annotated[str, Param("Blend weight layer of lerp, 0..1 (empty = 1 ev
 
 
 def _check_name(key: str, name: str, *, empty: bool) -> None:
-    if empty and not name:
-        return
-    try:
-        check_layer_name(name)
-    except ValueError:
-        raise ParameterError(
-            f"layer name {name!r} is not snake_case (allowed: [a-z][a-z0-9_]*)", key=key
-        ) from None
+    check_layer_param(key, name, optional=empty)
 
 
 def _noise(

@@ -14,8 +14,8 @@ from typing import Annotated
 import numpy as np
 from numpy.typing import NDArray
 
-from landforge.core.errors import LayerError, ParameterError
-from landforge.core.layers import check_layer_name
+from landforge.core.errors import LayerError
+from landforge.core.layers import check_layer_param
 from landforge.core.registry import register_stage
 from landforge.core.stage import Context, Intent, LayerUse, Param, Stage
 from landforge.core.terrain import Terrain
@@ -141,13 +141,7 @@ class FlowRouting(Stage):
 
     def check(self) -> None:
         """Reject a ``weights`` name that is not a snake_case layer name."""
-        if self.weights:
-            try:
-                check_layer_name(self.weights)
-            except ValueError:
-                raise ParameterError(
-                    f"layer name {self.weights!r} is not snake_case", key="weights"
-                ) from None
+        check_layer_param("weights", self.weights, optional=True)
 
     def layer_uses(self) -> tuple[LayerUse, ...]:
         """The class contract, plus the ``weights`` layer when one is named."""

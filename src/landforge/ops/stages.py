@@ -16,7 +16,7 @@ from enum import StrEnum
 from typing import Annotated
 
 from landforge.core.errors import ParameterError
-from landforge.core.layers import check_layer_name
+from landforge.core.layers import check_layer_param
 from landforge.core.registry import register_stage
 from landforge.core.stage import Context, Intent, LayerUse, Param, Stage
 from landforge.core.terrain import Terrain
@@ -80,12 +80,7 @@ class OpsStage(Stage):
 
 
 def _check_layer(key: str, name: str) -> None:
-    try:
-        check_layer_name(name)
-    except ValueError:
-        raise ParameterError(
-            f"layer name {name!r} is not snake_case (allowed: [a-z][a-z0-9_]*)", key=key
-        ) from None
+    check_layer_param(key, name)
 
 
 def _rw(layer: str, doc: str) -> tuple[LayerUse, ...]:

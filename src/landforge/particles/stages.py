@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 from pydantic import ConfigDict, Field
 
 from landforge.core.errors import ParameterError
-from landforge.core.layers import check_layer_name
+from landforge.core.layers import check_layer_param
 from landforge.core.registry import register_stage
 from landforge.core.stage import Context, Intent, LayerUse, Param, Stage
 from landforge.core.terrain import RasterDomain, Terrain
@@ -225,14 +225,7 @@ class ParticleDeposit(Stage):
     def check(self) -> None:
         """Reject bad layer names and emitter tables that cannot emit."""
         for key in ("mask", "ground_hardness", "output"):
-            name = getattr(self, key, "")
-            if name:
-                try:
-                    check_layer_name(name)
-                except ValueError:
-                    raise ParameterError(
-                        f"layer name {name!r} is not snake_case", key=key
-                    ) from None
+            check_layer_param(key, getattr(self, key, ""), optional=True)
         if not self.emitters:
             raise ParameterError("needs at least one emitter", key="emitters")
 
