@@ -69,6 +69,7 @@ from numba import njit
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _dems import fbm_dem  # the sibling helper module
+from _report import one_line, print_table  # the sibling helper module
 from landforge.erosion.droplets import erode_droplets
 from landforge.erosion.fluvial import erode_fluvial
 from landforge.noise import fbm
@@ -118,34 +119,6 @@ def sq(n: int) -> str:
     return f"{n}²"
 
 
-def fmt(x: float) -> str:
-    """A number with 3 significant digits (thousands separated when large)."""
-    if not math.isfinite(x):
-        return str(x)
-    if abs(x) >= 1000:
-        return f"{x:,.0f}"
-    return f"{x:.3g}" if abs(x) >= 1 else f"{x:.3f}"
-
-
-def print_table(head: tuple[str, ...], rows: list[tuple[str, ...]], align: str = "") -> None:
-    """Aligned columns; ``align`` has one "l" or "r" per column (default: the first
-    left-aligned, the rest right-aligned)."""
-    align = align or "l" + "r" * (len(head) - 1)
-    widths = [max(len(str(r[i])) for r in (head, *rows)) for i in range(len(head))]
-
-    def line(r: tuple[str, ...]) -> str:
-        cells = [
-            str(c).ljust(w) if a == "l" else str(c).rjust(w)
-            for c, w, a in zip(r, widths, align, strict=True)
-        ]
-        return "  ".join(cells).rstrip()
-
-    print(line(head))
-    print("  ".join("-" * w for w in widths))
-    for r in rows:
-        print(line(r))
-
-
 def best_of(
     repeat: int, fns: dict[str, Callable[[], float]], higher: bool
 ) -> tuple[dict[str, float], dict[str, str]]:
@@ -170,10 +143,6 @@ def best_of(
                 slow.add(key)
     pick = max if higher else min
     return {k: pick(v) for k, v in vals.items() if v}, errors
-
-
-def one_line(exc: BaseException) -> str:
-    return f"{type(exc).__name__}: {exc}".splitlines()[0][:100]
 
 
 # ----------------------------------------------------------------------------------

@@ -65,10 +65,12 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import sys
 import time
 import traceback
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import numba
 import numpy as np
@@ -79,6 +81,9 @@ from landforge.hydrodynamics.euler import simulate_euler, velocity_from_stream
 from landforge.hydrodynamics.kdv import COURANT, soliton_train, solve_kdv
 from landforge.hydrodynamics.shallow_water import simulate_shallow_water
 from landforge.noise import fbm
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _report import fmt, one_line, print_table  # the sibling helper module
 
 F64 = NDArray[np.float64]
 PARTS = ("euler", "shallow", "burgers", "kdv", "presets")
@@ -111,38 +116,6 @@ class Row:
     baseline: str
     ratio: str
     target: str = ""
-
-
-def fmt(x: float) -> str:
-    """A number with 3 significant digits (thousands separated when large)."""
-    if not math.isfinite(x):
-        return str(x)
-    if abs(x) >= 1000:
-        return f"{x:,.0f}"
-    return f"{x:.3g}" if abs(x) >= 1 else f"{x:.3f}"
-
-
-def one_line(exc: BaseException) -> str:
-    return f"{type(exc).__name__}: {exc}".splitlines()[0][:100]
-
-
-def print_table(head: tuple[str, ...], rows: list[tuple[str, ...]], align: str = "") -> None:
-    """Aligned columns; ``align`` has one "l" or "r" per column (default: the first
-    left-aligned, the rest right-aligned)."""
-    align = align or "l" + "r" * (len(head) - 1)
-    widths = [max(len(str(r[i])) for r in (head, *rows)) for i in range(len(head))]
-
-    def line(r: tuple[str, ...]) -> str:
-        cells = [
-            str(c).ljust(w) if a == "l" else str(c).rjust(w)
-            for c, w, a in zip(r, widths, align, strict=True)
-        ]
-        return "  ".join(cells).rstrip()
-
-    print(line(head))
-    print("  ".join("-" * w for w in widths))
-    for r in rows:
-        print(line(r))
 
 
 def best_of(repeat: int, fns: dict[str, Callable[[], object]]) -> tuple[dict[str, float], dict]:

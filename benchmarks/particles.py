@@ -88,6 +88,9 @@ from landforge.core.errors import LandforgeError
 from landforge.particles.emitters import Emitter, Particles, ParticleSpec, emit
 from landforge.particles.simulate import ParticleResult, simulate_particles
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _report import one_line, print_table  # the sibling helper module
+
 PARTS = ("landscape", "big", "histogram")
 CELL = 10.0  # m
 DT = 0.1  # s
@@ -140,29 +143,6 @@ def fmt_s(t: float) -> str:
     if not math.isfinite(t):
         return str(t)
     return f"{t * 1e3:.3g} ms" if t < 1.0 else f"{t:,.3g} s" if t < 1000 else f"{t:,.0f} s"
-
-
-def print_table(head: tuple[str, ...], rows: list[tuple[str, ...]], align: str = "") -> None:
-    """Aligned columns; ``align`` has one "l" or "r" per column (default: the first
-    left-aligned, the rest right-aligned)."""
-    align = align or "l" + "r" * (len(head) - 1)
-    widths = [max(len(str(r[i])) for r in (head, *rows)) for i in range(len(head))]
-
-    def line(r: tuple[str, ...]) -> str:
-        cells = [
-            str(c).ljust(w) if a == "l" else str(c).rjust(w)
-            for c, w, a in zip(r, widths, align, strict=True)
-        ]
-        return "  ".join(cells).rstrip()
-
-    print(line(head))
-    print("  ".join("-" * w for w in widths))
-    for r in rows:
-        print(line(r))
-
-
-def one_line(exc: BaseException) -> str:
-    return f"{type(exc).__name__}: {exc}".splitlines()[0][:100]
 
 
 def load() -> str:
