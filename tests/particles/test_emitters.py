@@ -195,7 +195,8 @@ def test_every_direction_lies_within_the_cone(azimuth, elevation, spread):
     d0 = np.array([math.cos(el) * math.sin(a), -math.cos(el) * math.cos(a), math.sin(el)])
     np.testing.assert_allclose(np.sqrt(p.vx**2 + p.vy**2 + p.vz**2), 3.0)
     angle = np.degrees(np.arccos(np.clip(_dirs(p) @ d0, -1.0, 1.0)))
-    assert np.all(angle <= spread + 1e-6)
+    # arccos near 1 turns one ulp of the dot product (2e-16) into 1.2e-6 degrees
+    assert np.all(angle <= spread + 1e-5)
 
 
 def test_spread_zero_is_the_exact_direction_and_azimuth_convention():

@@ -80,20 +80,6 @@ def block_max(h):
 
 
 @njit(cache=True, inline="always")
-def _bump_block(bmax, r, c, value):
-    """Raise the block maxima of the blocks holding node ``(r, c)`` to at least ``value``."""
-    nbr, nbc = bmax.shape
-    br1 = min(r // BLOCK, nbr - 1)
-    bc1 = min(c // BLOCK, nbc - 1)
-    br0 = br1 - 1 if (r % BLOCK == 0 and r > 0) else br1
-    bc0 = bc1 - 1 if (c % BLOCK == 0 and c > 0) else bc1
-    for br in range(br0, br1 + 1):
-        for bc in range(bc0, bc1 + 1):
-            if bmax[br, bc] < value:
-                bmax[br, bc] = value
-
-
-@njit(cache=True, inline="always")
 def _local_max(bmax, rows, cols, inv, x0, y0, x1, y1):
     """Upper bound of the surface over the bounding box of two points."""
     c0 = min(int(min(max(min(x0, x1) * inv, 0.0), cols - 1.0)), cols - 2) // BLOCK
@@ -554,8 +540,21 @@ def splat(h, acc, bmax, mask, use_mask, cell, x0, y0, lam, kind, vol, sign):
     The weights over the in-grid nodes within ``lam`` are normalised to sum 1 (so the
     part of a kernel outside the grid is redistributed over the rest); a kernel under
     one cell, or covering no node, uses the bilinear weights of the 4 surrounding nodes.
-    Each node's share is multiplied by ``mask`` (if used). Returns the volume applied.
+    Each node's share is multiplied by ``mask`` (if used) and also added to ``acc``.
+    Returns the volume applied; a deposit raises the max-height blocks it touched.
     """
+    applied, top, r0, r1, c0, c1 = splat_core(
+        h, acc, True, mask, use_mask, cell, x0, y0, lam, kind, vol, sign
+    )
+    if sign > 0.0 and applied > 0.0:
+        _bump_max(bmax, r0, r1, c0, c1, top)
+    return applied
+
+
+@njit(cache=True)
+def splat_core(h, acc, use_acc, mask, use_mask, cell, x0, y0, lam, kind, vol, sign):
+    """The node loops of :func:`splat`: returns ``(volume, top, r0, r1, c0, c1)``, the
+    highest node it left and the node rectangle it wrote (``acc`` only if ``use_acc``)."""
     rows, cols = h.shape
     inv = 1.0 / cell
     area = cell * cell
@@ -571,9 +570,9 @@ def splat(h, acc, bmax, mask, use_mask, cell, x0, y0, lam, kind, vol, sign):
                 dx = c * cell - x0
                 total += _weight(kind, dx * dx + dy * dy, lam)
     applied = 0.0
+    top = -np.inf
     if total > 0.0:
         scale = vol / (total * area)
-        top = -np.inf
         for r in range(r0, r1 + 1):
             dy = r * cell - y0
             for c in range(c0, c1 + 1):
@@ -581,13 +580,12 @@ def splat(h, acc, bmax, mask, use_mask, cell, x0, y0, lam, kind, vol, sign):
                 dz = scale * _weight(kind, dx * dx + dy * dy, lam)
                 if use_mask:
                     dz *= mask[r, c]
-                acc[r, c] += dz  # + 0.0 outside the kernel: no change
+                if use_acc:
+                    acc[r, c] += dz  # + 0.0 outside the kernel: no change
                 h[r, c] += sign * dz
                 applied += dz
                 top = max(top, h[r, c])
-        if sign > 0.0:
-            _bump_max(bmax, r0, r1, c0, c1, top)
-        return applied * area
+        return applied * area, top, r0, r1, c0, c1
     fx = min(max(x0 * inv, 0.0), cols - 1.0)
     fy = min(max(y0 * inv, 0.0), rows - 1.0)
     c = min(int(fx), cols - 2)
@@ -602,12 +600,12 @@ def splat(h, acc, bmax, mask, use_mask, cell, x0, y0, lam, kind, vol, sign):
         if use_mask:
             dz *= mask[rr, cc]
         if dz > 0.0:
-            acc[rr, cc] += dz
+            if use_acc:
+                acc[rr, cc] += dz
             h[rr, cc] += sign * dz
             applied += dz
-            if sign > 0.0:
-                _bump_block(bmax, rr, cc, h[rr, cc])
-    return applied * area
+            top = max(top, h[rr, cc])
+    return applied * area, top, r, r + 1, c, c + 1
 
 
 @njit(cache=True, inline="always")
@@ -712,6 +710,112 @@ def deposit_batch(
                 total += splat(
                     h, acc, bmax, mask, use_mask, cell, x0, y0, radius[i], kind, volume[i], 1.0
                 )
+    return total
+
+
+STRIP_COLOURS = 3
+
+
+@njit(cache=True, parallel=True)
+def deposit_strips(
+    h,
+    mask,
+    use_mask,
+    ghard,
+    use_ghard,
+    cell,
+    status,
+    land_x,
+    land_y,
+    speed2,
+    mass,
+    radius,
+    volume,
+    phard,
+    kind,
+    erode,
+    coeff,
+    strip_rows,
+    applied,
+    tops,
+    boxes,
+):
+    """Phase 2 without settling, in parallel: deposit (or erode) the landed particles of a
+    batch strip by strip.
+
+    Each landed particle belongs to the strip of ``strip_rows`` rows holding its landing
+    row; with ``strip_rows * cell >= radius`` its kernel writes only rows of that strip and
+    its two neighbours, so strips ``k`` and ``k + 3`` never write the same node. The strips
+    of one colour (``k mod 3``) run in parallel, each in particle order, the three colours
+    one after another: the order in which a node receives its shares depends only on the
+    landing points and ``strip_rows``, never on the number of threads. Per particle it
+    writes the volume applied, the highest node left and the node rectangle written
+    (``boxes[i] = r0, r1, c0, c1``), for the caller's ordered sums and max-height bumps.
+    """
+    rows = h.shape[0]
+    n = status.shape[0]
+    inv = 1.0 / cell
+    nstrips = (rows + strip_rows - 1) // strip_rows
+    # counting sort of the landed particles by strip, stable (particle order in a strip)
+    start = np.zeros(nstrips + 1, np.int64)
+    strip = np.full(n, -1, np.int64)
+    for i in range(n):
+        applied[i] = 0.0
+        tops[i] = -np.inf
+        if status[i] != LANDED:
+            continue
+        rr = min(max(int(math.floor(land_y[i] * inv)), 0), rows - 1)  # noqa: RUF046
+        k = rr // strip_rows
+        strip[i] = k
+        start[k + 1] += 1
+    for k in range(nstrips):
+        start[k + 1] += start[k]
+    fill = start[:-1].copy()
+    order = np.empty(start[nstrips], np.int64)
+    for i in range(n):
+        k = strip[i]
+        if k >= 0:
+            order[fill[k]] = i
+            fill[k] += 1
+    for colour in range(STRIP_COLOURS):
+        count = (nstrips - colour + STRIP_COLOURS - 1) // STRIP_COLOURS
+        for j in prange(count):
+            k = colour + STRIP_COLOURS * j
+            for q in range(start[k], start[k + 1]):
+                i = order[q]
+                x0 = land_x[i]
+                y0 = land_y[i]
+                if erode:
+                    hg = surface(ghard, inv, x0, y0) if use_ghard else 0.0
+                    vol = coeff * 0.5 * mass[i] * speed2[i] * (1.0 - hg) * phard[i]
+                    sign = -1.0
+                else:
+                    vol = volume[i]
+                    sign = 1.0
+                if vol > 0.0:
+                    got, top, r0, r1, c0, c1 = splat_core(
+                        h, h, False, mask, use_mask, cell, x0, y0, radius[i], kind, vol, sign
+                    )
+                    applied[i] = got
+                    tops[i] = top
+                    boxes[i, 0] = r0
+                    boxes[i, 1] = r1
+                    boxes[i, 2] = c0
+                    boxes[i, 3] = c1
+
+
+@njit(cache=True)
+def finish_strips(bmax, status, applied, tops, boxes, bump):
+    """The ordered part of :func:`deposit_strips`: the volume total in particle order and
+    (for deposits) the max-height bumps. A particle's ``top`` bounds the final height of
+    every node it was the last to write, so the blocks stay upper bounds."""
+    total = 0.0
+    for i in range(status.shape[0]):
+        if status[i] != LANDED or applied[i] <= 0.0:
+            continue
+        total += applied[i]
+        if bump:
+            _bump_max(bmax, boxes[i, 0], boxes[i, 1], boxes[i, 2], boxes[i, 3], tops[i])
     return total
 
 

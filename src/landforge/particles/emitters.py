@@ -37,6 +37,7 @@ from numpy.typing import NDArray
 
 from landforge.core.errors import ParameterError
 from landforge.core.rng import as_generator
+from landforge.particles import _emit_kernels as _ek
 
 __all__ = [
     "DEFAULT_COUNT",
@@ -833,24 +834,12 @@ def _direction(azimuth_deg: float, elevation_deg: float) -> NDArray[np.float64]:
     return np.array([math.cos(el) * math.sin(a), -math.cos(el) * math.cos(a), math.sin(el)])
 
 
-def _cone(d0: NDArray[np.float64], spread_deg: float, rng: np.random.Generator, n: int) -> F64:
-    """``n`` unit vectors uniform over the spherical cap of half-angle ``spread`` around ``d0``."""
-    cos_max = math.cos(math.radians(spread_deg))
-    cos_t = rng.uniform(cos_max, 1.0, n)
-    phi = rng.uniform(0.0, 2.0 * math.pi, n)
-    if spread_deg == 0.0:
-        return np.broadcast_to(d0, (n, 3)).copy()
-    sin_t = np.sqrt(np.maximum(1.0 - cos_t * cos_t, 0.0))
-    # An orthonormal basis (u, v) of the plane perpendicular to d0.
+def _cone_basis(d0: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """An orthonormal basis ``(u, v)`` of the plane perpendicular to the unit vector ``d0``."""
     helper = np.array([1.0, 0.0, 0.0]) if abs(d0[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
     u = np.cross(d0, helper)
     u /= np.linalg.norm(u)
-    v = np.cross(d0, u)
-    return (
-        cos_t[:, None] * d0
-        + (sin_t * np.cos(phi))[:, None] * u
-        + (sin_t * np.sin(phi))[:, None] * v
-    )
+    return u, np.cross(d0, u)
 
 
 def _window_offsets(e: Emitter, rng: np.random.Generator, n: int) -> tuple[F64, F64]:
@@ -859,9 +848,11 @@ def _window_offsets(e: Emitter, rng: np.random.Generator, n: int) -> tuple[F64, 
     if window is Window.POINT:
         return np.zeros(n), np.zeros(n)
     if window is Window.DISK:
-        r = size * np.sqrt(rng.uniform(0.0, 1.0, n))
+        r01 = rng.uniform(0.0, 1.0, n)
         phi = rng.uniform(0.0, 2.0 * math.pi, n)
-        return r * np.cos(phi), r * np.sin(phi)
+        ox, oy = np.empty(n), np.empty(n)
+        _ek.disk_offsets(size, r01, phi, ox, oy)
+        return ox, oy
     if window is Window.RECTANGLE:
         sy = size if e.size_y is None else float(e.size_y)
         return rng.uniform(-size, size, n), rng.uniform(-sy, sy, n)
@@ -941,7 +932,10 @@ def emit(
         n = t.size
         ex, ey = emitter_track(e, t, width=width, height=height, rng=rng)
         ox, oy = _window_offsets(e, rng, n)
-        dirs = _cone(_direction(float(e.azimuth), float(e.elevation)), float(e.spread), rng, n)
+        d0 = _direction(float(e.azimuth), float(e.elevation))
+        cos_max = math.cos(math.radians(float(e.spread)))
+        cos_t = rng.uniform(cos_max, 1.0, n)
+        phi = rng.uniform(0.0, 2.0 * math.pi, n)
         speed = e.speed.sample(rng, n)
         if e.absolute:
             z = np.full(n, float(e.height))
@@ -956,16 +950,25 @@ def emit(
         parts["x"].append(ex + ox)
         parts["y"].append(ey + oy)
         parts["z"].append(z)
-        parts["vx"].append(speed * dirs[:, 0])
-        parts["vy"].append(speed * dirs[:, 1])
-        parts["vz"].append(speed * dirs[:, 2])
+        if float(e.spread) == 0.0:
+            cos_t[:] = 1.0
+        u, v = _cone_basis(d0)
+        vx, vy, vz = np.empty(n), np.empty(n), np.empty(n)
+        _ek.cone_velocities(cos_t, phi, d0, u, v, _ek.as_f64(speed), vx, vy, vz)
+        parts["vx"].append(vx)
+        parts["vy"].append(vy)
+        parts["vz"].append(vz)
         parts["birth"].append(t)
         owner.append(np.full(n, i, dtype=np.int64))
 
     birth = np.concatenate(parts["birth"])
-    order = np.argsort(birth, kind="stable")  # emitters are concatenated in order
-    arrays = {k: np.ascontiguousarray(np.concatenate(v)[order]) for k, v in parts.items()}
-    emitter_idx = np.ascontiguousarray(np.concatenate(owner)[order])
+    if birth.size < 2 or bool((birth[1:] >= birth[:-1]).all()):  # already in birth order
+        arrays = {k: np.concatenate(v) for k, v in parts.items()}
+        emitter_idx = np.concatenate(owner)
+    else:
+        order = np.argsort(birth, kind="stable")  # emitters are concatenated in order
+        arrays = {k: np.ascontiguousarray(np.concatenate(v)[order]) for k, v in parts.items()}
+        emitter_idx = np.ascontiguousarray(np.concatenate(owner)[order])
     total = birth.size
     attrs = {f.name: getattr(spec, f.name).sample(rng, total) for f in fields(ParticleSpec)}
     return Particles(**arrays, **attrs, emitter=emitter_idx)

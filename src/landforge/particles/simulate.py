@@ -373,40 +373,60 @@ def simulate_particles(
     tan_a = math.tan(math.radians(settle_angle)) if settle_angle is not None else 0.0
 
     h = a.astype(np.float64)  # a copy: the input is never written
-    acc = np.zeros_like(h)
+    h0 = a.astype(np.float64)
+    # settling reads the surface as each particle rolls, so it runs in particle order and
+    # keeps its own deposit grid (relax moves it); otherwise strips run in parallel and the
+    # change is the difference to the start
+    acc = np.zeros_like(h) if do_roll else np.zeros((1, 1))
     bmax = _k.block_max(h)
     inv = 1.0 / cs
     status = np.empty(n, np.int64)
     land_x = np.empty(n, np.float64)
     land_y = np.empty(n, np.float64)
     speed2 = np.empty(n, np.float64)
+    strip_rows = max(1, math.ceil(float(prad.max()) / cs)) if n else 1
+    applied = np.empty(min(n, nb), np.float64)
+    tops = np.empty(min(n, nb), np.float64)
+    boxes = np.zeros((min(n, nb), 4), np.int64)
     total = 0.0
     for b0 in range(0, n, nb):
         s = slice(b0, min(n, b0 + nb))
+        m = s.stop - s.start
         _k.fly_batch(
             h, bmax, inv, px[s], py[s], pz[s], pvx[s], pvy[s], pvz[s], plife[s], g, k, wx, wy,
             pgx[s], pgy[s], wfx, wfy, use_field, step, bounds_code, status[s], land_x[s],
             land_y[s], speed2[s],
         )  # fmt: skip
-        total += _k.deposit_batch(
-            h, acc, bmax, msk, mask is not None, ghard, ground_hardness is not None, cs,
-            status[s], land_x[s], land_y[s], speed2[s], pmass[s], prad[s], pvol[s], phard[s],
-            kernel_code, erode, coeff, tan_a, do_roll,
-        )  # fmt: skip
+        if do_roll:
+            total += _k.deposit_batch(
+                h, acc, bmax, msk, mask is not None, ghard, ground_hardness is not None, cs,
+                status[s], land_x[s], land_y[s], speed2[s], pmass[s], prad[s], pvol[s],
+                phard[s], kernel_code, False, coeff, tan_a, True,
+            )  # fmt: skip
+        else:
+            _k.deposit_strips(
+                h, msk, mask is not None, ghard, ground_hardness is not None, cs, status[s],
+                land_x[s], land_y[s], speed2[s], pmass[s], prad[s], pvol[s], phard[s],
+                kernel_code, erode, coeff, strip_rows, applied[:m], tops[:m], boxes[:m],
+            )  # fmt: skip
+            total += _k.finish_strips(bmax, status[s], applied[:m], tops[:m], boxes[:m], not erode)
         if progress is not None:
             progress(min(n, b0 + nb) / n)
     if do_roll:
         _k.relax(h, acc, cs, tan_a, MAX_RELAX_SWEEPS)
+        change = acc
+    else:
+        change = np.abs(h - h0)  # exact 0 where nothing landed
 
     zero = np.zeros(shape, np.float32)
-    acc32 = acc.astype(np.float32)
+    change32 = change.astype(np.float32)
     out = h.astype(np.float32)
     if erode:  # never above the input, even after rounding to float32
         np.minimum(out, a.astype(np.float32), out=out)
     return ParticleResult(
         elevation=out,
-        deposition=zero if erode else acc32,
-        erosion=acc32 if erode else zero,
+        deposition=zero if erode else change32,
+        erosion=change32 if erode else zero,
         landed=int(np.count_nonzero(status == _k.LANDED)),
         lost=int(np.count_nonzero(status == _k.LOST)),
         expired=int(np.count_nonzero(status == _k.EXPIRED)),
