@@ -348,6 +348,32 @@ def _fly(
     wx = wind_x
     wy = wind_y
     i = 0
+    if jump > 1 and k == 0.0 and gravity > 0.0 and z > zmax:
+        # without drag the height is a parabola: jump straight to the last whole step
+        # still above the highest node (one or two tries for rounding), then step
+        tz = (vz + math.sqrt(vz * vz + 2.0 * gravity * (z - zmax))) / gravity
+        m = min(int(tz / dt), nfull)
+        for _ in range(2):
+            if m <= 1:
+                break
+            tj = m * dt
+            zj = z + vz * tj + az * 0.5 * tj * tj
+            if zj > zmax:
+                ej = tj
+                fj = 0.5 * tj * tj
+                xj = x + vx * ej + k * wx * fj
+                yj = y + vy * ej + k * wy * fj
+                if _inside_1d(x, xj, vx, wx, k, tj, xmax, ej, fj, 0.0) and _inside_1d(
+                    y, yj, vy, wy, k, tj, ymax, ej, fj, 0.0
+                ):
+                    vz = vz + az * ej
+                    x = xj
+                    y = yj
+                    z = zj
+                    i = m
+                    jump = 1  # past the apex and within a step of zmax: no more jumps
+                    break
+            m -= 1
     while i < nsteps:
         if jump > 1:
             ax = k * wx
