@@ -739,6 +739,133 @@ def deposit_batch(
     return total
 
 
+@njit(cache=True, inline="always")
+def _chord(x0, w, inv, cols):
+    """Columns ``c0..c1`` of the nodes within ``w`` of ``x0`` (cell ``1 / inv``), clipped."""
+    c0 = max(math.ceil((x0 - w) * inv), 0)
+    c1 = min(math.floor((x0 + w) * inv), cols - 1)
+    return c0, c1
+
+
+@njit(cache=True)
+def splat_rows(h, mask, use_mask, cell, x0, y0, lam, kind, vol, sign, lo, hi, aa):
+    """:func:`splat_core` without the ``acc`` grid and the running maximum, walking each
+    row only over its chord of the disk (the nodes outside weigh 0 for every kernel).
+
+    The chords are found once (``lo``, ``hi``, ``aa``: scratch of at least
+    ``2 lam / cell + 3`` entries) for both passes. The paraboloid's weight sum is exact
+    in closed form per row: ``sum_j (A - (u0 + j cell)^2) = n A - n u0^2
+    - u0 cell n (n - 1) - cell^2 (n - 1) n (2n - 1) / 6``. Returns ``(volume, r0, r1,
+    c0, c1)``, the node rectangle that may have changed."""
+    rows, cols = h.shape
+    inv = 1.0 / cell
+    area = cell * cell
+    l2 = lam * lam
+    r0 = max(math.ceil((y0 - lam) * inv), 0)
+    r1 = min(math.floor((y0 + lam) * inv), rows - 1)
+    total = 0.0
+    if lam >= cell:
+        for r in range(r0, r1 + 1):
+            k = r - r0
+            dy = r * cell - y0
+            a2 = l2 - dy * dy
+            aa[k] = a2
+            lo[k] = 0
+            hi[k] = -1
+            if a2 <= 0.0:
+                continue
+            c0, c1 = _chord(x0, math.sqrt(a2), inv, cols)
+            lo[k] = c0
+            hi[k] = c1
+            if c1 < c0:
+                continue
+            if kind == PARABOLOID:
+                n = c1 - c0 + 1.0
+                u0 = c0 * cell - x0
+                total += (
+                    n * a2
+                    - n * u0 * u0
+                    - u0 * cell * n * (n - 1.0)
+                    - area * (n - 1.0) * n * (2.0 * n - 1.0) / 6.0
+                )
+            else:
+                for c in range(c0, c1 + 1):
+                    dx = c * cell - x0
+                    total += _weight(kind, dx * dx + dy * dy, lam)
+    bc0 = max(math.ceil((x0 - lam) * inv), 0)
+    bc1 = min(math.floor((x0 + lam) * inv), cols - 1)
+    if total > 0.0:
+        scale = sign * vol / (total * area)
+        if kind == PARABOLOID and not use_mask:
+            # the weights sum to ``total``, so the volume is ``vol``; no running sum keeps
+            # the row loop free of a carried dependency
+            for r in range(r0, r1 + 1):
+                k = r - r0
+                a2 = aa[k]
+                for c in range(lo[k], hi[k] + 1):
+                    dx = c * cell - x0
+                    h[r, c] += scale * (a2 - dx * dx)
+            return vol, r0, r1, bc0, bc1
+        applied = 0.0
+        for r in range(r0, r1 + 1):
+            k = r - r0
+            dy = r * cell - y0
+            for c in range(lo[k], hi[k] + 1):
+                dx = c * cell - x0
+                dz = scale * _weight(kind, dx * dx + dy * dy, lam)
+                if use_mask:
+                    dz *= mask[r, c]
+                h[r, c] += dz
+                applied += dz
+        return sign * applied * area, r0, r1, bc0, bc1
+    fx = min(max(x0 * inv, 0.0), cols - 1.0)
+    fy = min(max(y0 * inv, 0.0), rows - 1.0)
+    c = min(int(fx), cols - 2)
+    r = min(int(fy), rows - 2)
+    u = fx - c
+    v = fy - r
+    applied = 0.0
+    for j in range(4):
+        rr = r + j // 2
+        cc = c + j % 2
+        w = (u if j % 2 else 1.0 - u) * (v if j // 2 else 1.0 - v)
+        dz = vol * w / area
+        if use_mask:
+            dz *= mask[rr, cc]
+        if dz > 0.0:
+            h[rr, cc] += sign * dz
+            applied += dz
+    return applied * area, r, r + 1, c, c + 1
+
+
+@njit(cache=True)
+def refresh_blocks(h, bmax, order, applied, boxes):
+    """Recompute exactly the max-height blocks holding any node a batch's deposits wrote
+    (``boxes[q] = r0, r1, c0, c1`` of every position ``q`` that applied material)."""
+    rows, cols = h.shape
+    nbr, nbc = bmax.shape
+    dirty = np.zeros((nbr, nbc), np.bool_)
+    for q in range(order.shape[0]):
+        if order[q] < 0 or applied[q] <= 0.0:
+            continue
+        br0 = max(min((boxes[q, 0] - 1) // BLOCK, nbr - 1), 0)
+        br1 = min(boxes[q, 1] // BLOCK, nbr - 1)
+        bc0 = max(min((boxes[q, 2] - 1) // BLOCK, nbc - 1), 0)
+        bc1 = min(boxes[q, 3] // BLOCK, nbc - 1)
+        for br in range(br0, br1 + 1):
+            for bc in range(bc0, bc1 + 1):
+                dirty[br, bc] = True
+    for br in range(nbr):
+        for bc in range(nbc):
+            if not dirty[br, bc]:
+                continue
+            m = -np.inf
+            for r in range(br * BLOCK, min(br * BLOCK + BLOCK, rows - 1) + 1):
+                for c in range(bc * BLOCK, min(bc * BLOCK + BLOCK, cols - 1) + 1):
+                    m = max(m, h[r, c])
+            bmax[br, bc] = m
+
+
 STRIP_COLOURS = 3
 
 
@@ -763,8 +890,8 @@ def deposit_strips(
     coeff,
     strip_rows,
     applied,
-    tops,
     boxes,
+    groups,
 ):
     """Phase 2 without settling, in parallel: deposit (or erode) the landed particles of a
     batch strip by strip.
@@ -774,9 +901,10 @@ def deposit_strips(
     its two neighbours, so strips ``k`` and ``k + 3`` never write the same node. The strips
     of one colour (``k mod 3``) run in parallel, each in particle order, the three colours
     one after another: the order in which a node receives its shares depends only on the
-    landing points and ``strip_rows``, never on the number of threads. Per particle it
-    writes the volume applied, the highest node left and the node rectangle written
-    (``boxes[i] = r0, r1, c0, c1``), for the caller's ordered sums and max-height bumps.
+    landing points and ``strip_rows``, never on the number of threads. Returns ``order``,
+    the particle at each position ``q`` (strip by strip, -1 past the landed ones); writes
+    by position the volume applied and the node rectangle written (``boxes[q] = r0, r1,
+    c0, c1``), for the caller's ordered sum and the max-height blocks to refresh.
     """
     rows = h.shape[0]
     n = status.shape[0]
@@ -787,7 +915,6 @@ def deposit_strips(
     strip = np.full(n, -1, np.int64)
     for i in range(n):
         applied[i] = 0.0
-        tops[i] = -np.inf
         if status[i] != LANDED:
             continue
         rr = min(max(int(math.floor(land_y[i] * inv)), 0), rows - 1)  # noqa: RUF046
@@ -797,51 +924,87 @@ def deposit_strips(
     for k in range(nstrips):
         start[k + 1] += start[k]
     fill = start[:-1].copy()
-    order = np.empty(start[nstrips], np.int64)
+    order = np.full(n, -1, np.int64)
+    lam_max = 0.0
+    for i in range(n):
+        if strip[i] >= 0:
+            lam_max = max(lam_max, radius[i])
+    nscratch = int(2.0 * lam_max * inv) + 3
     for i in range(n):
         k = strip[i]
         if k >= 0:
             order[fill[k]] = i
             fill[k] += 1
+    # the strips of a colour are cut into ``groups`` runs of about equal particle counts,
+    # one per thread: which thread runs a strip never changes what the strip does
+    cuts = np.empty(groups + 1, np.int64)
     for colour in range(STRIP_COLOURS):
         count = (nstrips - colour + STRIP_COLOURS - 1) // STRIP_COLOURS
-        for j in prange(count):
+        load = 0
+        for j in range(count):
             k = colour + STRIP_COLOURS * j
-            for q in range(start[k], start[k + 1]):
-                i = order[q]
-                x0 = land_x[i]
-                y0 = land_y[i]
-                if erode:
-                    hg = surface(ghard, inv, x0, y0) if use_ghard else 0.0
-                    vol = coeff * 0.5 * mass[i] * speed2[i] * (1.0 - hg) * phard[i]
-                    sign = -1.0
-                else:
-                    vol = volume[i]
-                    sign = 1.0
-                if vol > 0.0:
-                    got, top, r0, r1, c0, c1 = splat_core(
-                        h, h, False, mask, use_mask, cell, x0, y0, radius[i], kind, vol, sign
-                    )
-                    applied[i] = got
-                    tops[i] = top
-                    boxes[i, 0] = r0
-                    boxes[i, 1] = r1
-                    boxes[i, 2] = c0
-                    boxes[i, 3] = c1
+            load += start[k + 1] - start[k]
+        cuts[0] = 0
+        g = 1
+        acc = 0
+        for j in range(count):
+            k = colour + STRIP_COLOURS * j
+            acc += start[k + 1] - start[k]
+            while g < groups and acc * groups >= g * load:
+                cuts[g] = j + 1
+                g += 1
+        while g <= groups:
+            cuts[g] = count
+            g += 1
+        for grp in prange(groups):
+            lo = np.empty(nscratch, np.int64)
+            hi = np.empty(nscratch, np.int64)
+            aa = np.empty(nscratch, np.float64)
+            for j in range(cuts[grp], cuts[grp + 1]):
+                k = colour + STRIP_COLOURS * j
+                for q in range(start[k], start[k + 1]):
+                    i = order[q]
+                    x0 = land_x[i]
+                    y0 = land_y[i]
+                    if erode:
+                        hg = surface(ghard, inv, x0, y0) if use_ghard else 0.0
+                        vol = coeff * 0.5 * mass[i] * speed2[i] * (1.0 - hg) * phard[i]
+                        sign = -1.0
+                    else:
+                        vol = volume[i]
+                        sign = 1.0
+                    if vol > 0.0:
+                        got, r0, r1, c0, c1 = splat_rows(
+                            h, mask, use_mask, cell, x0, y0, radius[i], kind, vol, sign, lo,
+                            hi, aa,
+                        )  # fmt: skip
+                        applied[q] = got  # by position q: each thread writes its own run
+                        boxes[q, 0] = r0
+                        boxes[q, 1] = r1
+                        boxes[q, 2] = c0
+                        boxes[q, 3] = c1
+    return order
 
 
 @njit(cache=True)
-def finish_strips(bmax, status, applied, tops, boxes, bump):
-    """The ordered part of :func:`deposit_strips`: the volume total in particle order and
-    (for deposits) the max-height bumps. A particle's ``top`` bounds the final height of
-    every node it was the last to write, so the blocks stay upper bounds."""
+def finish_strips(h, bmax, order, applied, boxes, refresh):
+    """The ordered part of :func:`deposit_strips`: the volume total in particle order and,
+    for deposits (``refresh``), the exact maxima of the blocks the batch wrote (an
+    erosion only lowers nodes, so the old maxima stay upper bounds). ``order[q]`` is the
+    particle at position ``q`` (-1 past the landed ones); ``applied`` and ``boxes`` are by
+    position."""
+    n = order.shape[0]
+    pos = np.full(n, -1, np.int64)
+    for q in range(n):
+        if order[q] >= 0:
+            pos[order[q]] = q
     total = 0.0
-    for i in range(status.shape[0]):
-        if status[i] != LANDED or applied[i] <= 0.0:
-            continue
-        total += applied[i]
-        if bump:
-            _bump_max(bmax, boxes[i, 0], boxes[i, 1], boxes[i, 2], boxes[i, 3], tops[i])
+    for i in range(n):
+        q = pos[i]
+        if q >= 0 and applied[q] > 0.0:
+            total += applied[q]
+    if refresh:
+        refresh_blocks(h, bmax, order, applied, boxes)
     return total
 
 

@@ -59,6 +59,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from enum import StrEnum
 
+import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -386,8 +387,8 @@ def simulate_particles(
     speed2 = np.empty(n, np.float64)
     strip_rows = max(1, math.ceil(float(prad.max()) / cs)) if n else 1
     applied = np.empty(min(n, nb), np.float64)
-    tops = np.empty(min(n, nb), np.float64)
     boxes = np.zeros((min(n, nb), 4), np.int64)
+    groups = max(1, numba.get_num_threads())  # work split only: results do not depend on it
     total = 0.0
     for b0 in range(0, n, nb):
         s = slice(b0, min(n, b0 + nb))
@@ -404,12 +405,12 @@ def simulate_particles(
                 phard[s], kernel_code, False, coeff, tan_a, True,
             )  # fmt: skip
         else:
-            _k.deposit_strips(
+            order = _k.deposit_strips(
                 h, msk, mask is not None, ghard, ground_hardness is not None, cs, status[s],
                 land_x[s], land_y[s], speed2[s], pmass[s], prad[s], pvol[s], phard[s],
-                kernel_code, erode, coeff, strip_rows, applied[:m], tops[:m], boxes[:m],
+                kernel_code, erode, coeff, strip_rows, applied[:m], boxes[:m], groups,
             )  # fmt: skip
-            total += _k.finish_strips(bmax, status[s], applied[:m], tops[:m], boxes[:m], not erode)
+            total += _k.finish_strips(h, bmax, order, applied[:m], boxes[:m], not erode)
         if progress is not None:
             progress(min(n, b0 + nb) / n)
     if do_roll:
