@@ -56,10 +56,32 @@ def _provider(name: str, exclude: str):
     raise LookupError(f"no stage writes layer '{name}' from elevation")
 
 
+def _maker(product: str):
+    """The first registered stage (by id) that makes ``product``."""
+    for sid in sorted(STAGES):
+        if product in STAGES[sid].provides:
+            return STAGES[sid]()
+    raise LookupError(f"no stage makes '{product}'")
+
+
+def _with_products(terrain: Terrain, needed: tuple[str, ...], made: set[str]) -> Terrain:
+    """``terrain`` after running, in order, the makers of every product in ``needed``."""
+    for product in needed:
+        if product in made:
+            continue
+        maker = _maker(product)
+        terrain = _with_products(terrain, maker.needed(), made)
+        terrain = maker.apply(terrain, Context.for_step(5, "maker"))
+        made.update(maker.provided())
+    return terrain
+
+
 def _inputs(stage, domain: RasterDomain) -> Terrain:
     """A terrain holding every layer the stage reads: synthetic surfaces and masks, and
-    derived layers (flow directions, ...) made by the stage that writes them."""
+    derived layers (flow directions, ...) made by the stage that writes them; and the
+    products (a polygon map, ...) of the stages it needs, made by running them."""
     terrain = Terrain(domain, {"elevation": _synthetic("elevation", domain)})
+    base = _with_products(Terrain(domain), stage.needed(), set())
     layers = {}
     for use in stage.layer_uses():
         if not use.reads:
@@ -69,7 +91,7 @@ def _inputs(stage, domain: RasterDomain) -> Terrain:
         else:
             made = _provider(use.name, stage.id).apply(terrain, Context.for_step(3, "provider"))
             layers[use.name] = made[use.name]
-    return Terrain(domain, layers)
+    return Terrain(domain, layers, base.attrs)
 
 
 @pytest.fixture(params=sorted(STAGES), ids=sorted(STAGES))
@@ -107,7 +129,9 @@ def test_runs_and_writes_exactly_declared_layers(stage_case):
     before = {k: v.copy() for k, v in terrain.layers.items()}
     out = stage.apply(terrain, Context.for_step(7, "s"))
     declared = set(stage.writes())
-    assert declared, f"{cls.id} declares no written layer"
+    assert declared or stage.provided(), f"{cls.id} declares no written layer and no product"
+    if stage.provided():  # a product lives in the attributes: something there is new
+        assert dict(out.attrs) != dict(terrain.attrs), f"{cls.id} made none of its products"
     for name in declared:
         assert name in out, f"{cls.id} did not write '{name}'"
         arr = out[name]
@@ -130,6 +154,8 @@ def test_is_deterministic(stage_case):
     b = stage.apply(terrain, Context.for_step(11, "s"))
     for name in stage.writes():
         assert np.array_equal(a[name], b[name]), f"{cls.id} is not deterministic"
+    for key, value in a.attrs.items():  # products (a polygon map, ...) compare by repr
+        assert repr(value) == repr(b.attrs[key]), f"{cls.id} is not deterministic in {key}"
 
 
 def test_window_equals_window_generated_alone(stage_case):

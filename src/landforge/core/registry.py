@@ -34,6 +34,10 @@ _BUILTIN_MODULES = (
     "landforge.io.stages",
     "landforge.hydrology.stages",
     "landforge.erosion.stages",
+    "landforge.hydrodynamics.stages",
+    "landforge.particles.stages",
+    "landforge.biomes.stages",
+    "landforge.polygon.stages",
 )
 
 

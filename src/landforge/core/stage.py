@@ -226,6 +226,19 @@ class Stage:
     coordinate_based: ClassVar[bool] = False
     """True if output depends only on world coordinates (a window of a larger domain
     equals the same window generated alone)."""
+    needs: ClassVar[tuple[str, ...]] = ()
+    """Products of earlier steps this stage needs besides layers (names of terrain
+    attributes such as ``"polygon.mesh"``); recipe validation checks the order."""
+    provides: ClassVar[tuple[str, ...]] = ()
+    """Products this stage makes besides layers, for later steps' :attr:`needs`."""
+
+    def needed(self) -> tuple[str, ...]:
+        """The products this instance needs (defaults to the class-level ``needs``)."""
+        return type(self).needs
+
+    def provided(self) -> tuple[str, ...]:
+        """The products this instance makes (defaults to the class-level ``provides``)."""
+        return type(self).provides
 
     def layer_uses(self) -> tuple[LayerUse, ...]:
         """The layer contract of this instance (defaults to the class-level ``uses``)."""

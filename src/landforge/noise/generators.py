@@ -42,6 +42,7 @@ __all__ = [
     "diamond_square",
     "fault_formation",
     "fbm",
+    "fbm_points",
     "hybrid",
     "midpoint_displacement",
     "perlin",
@@ -829,6 +830,91 @@ def warp(
         X, Y, p, code, _fractal.FBM, freq, offx, offy, periods, seeds, amps, 0.0, 0.0, 1.0, 0, res
     )
     return res
+
+
+def fbm_points(
+    x: NDArray[np.floating],
+    y: NDArray[np.floating],
+    *,
+    wavelength: float = 64.0,
+    octaves: int = 8,
+    lacunarity: float = 2.0,
+    gain: float = 0.5,
+    basis: str = "perlin",
+    seed: int = 0,
+) -> NDArray[np.float32]:
+    """fBm at arbitrary world points (metres), the same field as :func:`fbm` on a grid.
+
+    For scattered sites (polygon-map regions, mesh vertices). Points are snapped to
+    multiples of ``1 / SNAP`` metres like grid coordinates, so a point on a grid
+    centre gets exactly the grid's value.
+
+    Parameters
+    ----------
+    x, y : array_like of float
+        World coordinates in metres, any equal shapes.
+    wavelength, octaves, lacunarity, gain, basis, seed
+        As for :func:`fbm` (not periodic).
+
+    Returns
+    -------
+    ndarray of float32
+        Values in [-1, 1], of the shape of ``x``.
+
+    Examples
+    --------
+    >>> g = fbm((4, 5), cell_size=10.0, wavelength=80.0, octaves=3, seed=2)
+    >>> v = fbm_points(np.array([20.0, 40.0]), np.array([30.0, 0.0]), wavelength=80.0,
+    ...                octaves=3, seed=2)
+    >>> bool(v[0] == g[3, 2] and v[1] == g[0, 4])
+    True
+    """
+    X = np.asarray(x, dtype=np.float64)
+    Y = np.asarray(y, dtype=np.float64)
+    if X.shape != Y.shape:
+        raise ParameterError(
+            f"x and y must have equal shapes; got {X.shape} and {Y.shape}", key="x"
+        )
+    if not (np.isfinite(X).all() and np.isfinite(Y).all()):
+        raise ParameterError("x and y must be finite", key="x")
+    code = _basis_code(basis)
+    freq, offx, offy, periods, seeds, amps = _octaves(
+        wavelength=wavelength,
+        octaves=octaves,
+        lacunarity=lacunarity,
+        weights=None,
+        gain=float(gain),
+        period=0.0,
+        seed=seed,
+        basis=code,
+    )
+    # rows of the 2-D kernel run in parallel: cut the points into up to 64 equal rows
+    n = X.size
+    rows = max(1, min(64, n // 1024))
+    cols = -(-n // rows) if n else 0
+    pad = rows * cols - n
+    X2 = np.pad(np.round(X.reshape(-1) * SNAP) / SNAP, (0, pad)).reshape(rows, cols)
+    Y2 = np.pad(np.round(Y.reshape(-1) * SNAP) / SNAP, (0, pad)).reshape(rows, cols)
+    out = np.empty(X2.shape, dtype=np.float32)
+    _fractal.fractal_points(
+        X2,
+        Y2,
+        0.0,
+        code,
+        _fractal.FBM,
+        freq,
+        offx,
+        offy,
+        periods,
+        seeds,
+        amps,
+        0.0,
+        0.0,
+        1.0,
+        0,
+        out,
+    )
+    return out.reshape(-1)[:n].reshape(X.shape)
 
 
 for _f in (fbm, billow, ridged, hybrid, warp):

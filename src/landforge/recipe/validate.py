@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 from landforge.core.errors import ParameterError, RecipeError
 from landforge.core.layers import check_layer_name
-from landforge.core.registry import get_stage
+from landforge.core.registry import all_stages, get_stage
 from landforge.core.stage import Stage
 from landforge.recipe.model import Recipe, Step
 
@@ -72,6 +72,14 @@ def _resolve_renames(
     return mapping
 
 
+def _makers(product: str) -> str:
+    """The stages that make ``product``, as words (``"a polygon.mesh step"``)."""
+    ids = sorted(sid for sid, cls in all_stages().items() if product in cls.provides)
+    if not ids:
+        return "a step"
+    return "a " + " or ".join(f"{sid} step" for sid in ids)
+
+
 def validate(recipe: Recipe, *, initial_layers: tuple[str, ...] = ()) -> list[ResolvedStep]:
     """Check a recipe completely and return its resolved steps.
 
@@ -102,6 +110,7 @@ def validate(recipe: Recipe, *, initial_layers: tuple[str, ...] = ()) -> list[Re
     domain = recipe.domain.to_domain()
     seen: set[str] = set()
     available = set(initial_layers)
+    products: set[str] = set()
     out = []
     for step in recipe.steps:
         if not _STEP_ID.match(step.id):
@@ -138,6 +147,15 @@ def validate(recipe: Recipe, *, initial_layers: tuple[str, ...] = ()) -> list[Re
                     step=step.id,
                     key=name,
                 )
+        for name in stage.needed():
+            if name not in products:
+                raise RecipeError(
+                    f"needs '{name}', which {_makers(name)} makes, but no earlier step "
+                    f"makes it; add one before this step",
+                    step=step.id,
+                    key="use",
+                )
+        products.update(stage.provided())
         available.update(resolved.actual_writes())
         out.append(resolved)
     return out
