@@ -1288,10 +1288,104 @@ def _export_preview(path: Path, terrain: Terrain, layer: str, recipe_text: str |
     write_preview(path, terrain, sea_level=preview_sea_level(terrain, layer), layer=layer)
 
 
+def _polygon_map(terrain: Terrain, what: str) -> Any:
+    pm = terrain.attrs.get("polygon")
+    if pm is None:
+        raise LayerError(f"{what} needs a polygon map: run the polygon.* stages first")
+    return pm
+
+
+def _polygon_rivers(terrain: Terrain) -> tuple[Any, ...]:
+    """``(xy0, xy1, width, flow)`` of the polygon map's rivers, world metres."""
+    from landforge.polygon.rivers import river_segments
+
+    pm = _polygon_map(terrain, "polygon rivers")
+    if pm.rivers is None:
+        raise LayerError("the polygon map has no rivers: add a polygon.rivers step")
+    xy0, xy1, width, flow = river_segments(pm.mesh, pm.rivers)
+    shift = np.asarray(pm.mesh.origin)
+    return xy0 + shift, xy1 + shift, width, flow
+
+
 def _export_geojson(path: Path, terrain: Terrain, layer: str, recipe_text: str | None) -> None:
+    if "polygon" in terrain.attrs and terrain.attrs["polygon"].rivers is not None:
+        from landforge.polygon.vector import rivers_geojson
+        from landforge.polygon.vector import write_geojson as write_collection
+
+        xy0, xy1, width, flow = _polygon_rivers(terrain)
+        write_collection(path, rivers_geojson(xy0, xy1, flow, width))
+        return
     from landforge.hydrology.vectors import terrain_river_polylines, write_geojson
 
     write_geojson(path, terrain_river_polylines(terrain))
+
+
+def _cell_properties(pm: Any) -> dict[str, NDArray[Any]]:
+    props: dict[str, NDArray[Any]] = {}
+    for name in ("elevation_r", "moisture_r", "temperature_r", "precipitation_r", "biome_r"):
+        if name in pm:
+            props[name[:-2]] = np.asarray(pm[name])
+    if "biome_r" in pm:
+        from landforge.biomes.whittaker import BIOMES
+
+        names = np.array([b.name for b in BIOMES])
+        props["biome_name"] = names[np.asarray(pm["biome_r"], dtype=np.int64)]
+    for name in ("ocean_r", "lake_r"):
+        if name in pm:
+            props[name[:-2]] = np.asarray(pm[name], dtype=bool)
+    return props
+
+
+def _export_cells(path: Path, terrain: Terrain, layer: str, recipe_text: str | None) -> None:
+    from landforge.polygon.vector import cells_geojson
+    from landforge.polygon.vector import write_geojson as write_collection
+
+    pm = _polygon_map(terrain, "the cells export")
+    write_collection(path, cells_geojson(pm.mesh, _cell_properties(pm)))
+
+
+def _export_svg(path: Path, terrain: Terrain, layer: str, recipe_text: str | None) -> None:
+    from landforge.polygon.vector import render_svg, write_svg
+
+    pm = _polygon_map(terrain, "the svg export")
+    if "colour_r" not in pm:
+        raise LayerError("the svg export needs cell colours: add a polygon.biomes step")
+    rivers = None
+    if pm.rivers is not None:
+        xy0, xy1, width, _ = _polygon_rivers(terrain)
+        rivers = (xy0, xy1, width)
+    write_svg(path, render_svg(pm.mesh, pm["colour_r"], rivers=rivers))
+
+
+def _rgb8(terrain: Terrain) -> NDArray[np.uint8]:
+    missing = [c for c in ("colour_red", "colour_green", "colour_blue") if c not in terrain]
+    if missing:
+        raise LayerError(
+            f"the colormap export needs the layers colour_red, colour_green and colour_blue "
+            f"(missing: {', '.join(missing)}); polygon.rasterize or biomes.whittaker writes them"
+        )
+    rgb = np.stack([terrain[c] for c in ("colour_red", "colour_green", "colour_blue")], axis=-1)
+    # rows run north (+y): flip so the image's top is the north edge, as the heightmaps
+    return np.ascontiguousarray((np.clip(rgb, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)[::-1])
+
+
+def _export_colormap(path: Path, terrain: Terrain, layer: str, recipe_text: str | None) -> None:
+    from PIL import Image
+
+    image = Image.fromarray(_rgb8(terrain), mode="RGB")
+    with atomic_open(path) as fh:
+        image.save(fh, format="PNG", compress_level=3)
+
+
+def _export_rivermask(path: Path, terrain: Terrain, layer: str, recipe_text: str | None) -> None:
+    from PIL import Image
+
+    if "river_mask" not in terrain:
+        raise LayerError("the rivermask export needs a river_mask layer")
+    m = np.clip(terrain["river_mask"], 0.0, 1.0)[::-1]
+    image = Image.fromarray(np.ascontiguousarray((m * 255.0 + 0.5).astype(np.uint8)), mode="L")
+    with atomic_open(path) as fh:
+        image.save(fh, format="PNG", compress_level=3)
 
 
 FORMATS: dict[str, ExportFormat] = {
@@ -1326,7 +1420,29 @@ FORMATS: dict[str, ExportFormat] = {
             "geojson",
             "rivers.geojson",
             _export_geojson,
-            "river network polylines with order, discharge and width (needs hydrology.rivers)",
+            "river network polylines with order, discharge and width (needs hydrology.rivers "
+            "or polygon.rivers)",
+        ),
+        ExportFormat(
+            "colormap",
+            "colormap.png",
+            _export_colormap,
+            "8-bit RGB colour map from the colour_* layers (polygon.rasterize, biomes.whittaker)",
+        ),
+        ExportFormat(
+            "rivermask",
+            "river_mask.png",
+            _export_rivermask,
+            "8-bit grey anti-aliased river mask from the river_mask layer",
+        ),
+        ExportFormat(
+            "cells",
+            "cells.geojson",
+            _export_cells,
+            "polygon-map cells with elevation, moisture and biome (needs the polygon.* stages)",
+        ),
+        ExportFormat(
+            "svg", "map.svg", _export_svg, "SVG map of the polygon cells and rivers (polygon.*)"
         ),
     )
 }
