@@ -7,7 +7,7 @@ import pytest
 from PIL import Image
 
 from landforge.core import Context, RasterDomain, Terrain
-from landforge.core.errors import InputFileError, ParameterError, RecipeError
+from landforge.core.errors import ParameterError, RecipeError
 from landforge.polygon.map import PolygonMap
 from landforge.polygon.rasterize import interpolate_points
 from landforge.polygon.stages import (
@@ -228,9 +228,10 @@ def test_sigma_zero_or_below_is_an_error():
 def test_an_unreadable_anchor_mask_is_an_error_naming_the_file(tmp_path):
     bad = tmp_path / "mask.png"
     bad.write_bytes(b"not a png")
-    with pytest.raises(InputFileError, match=r"mask\.png"):
+    with pytest.raises(ParameterError, match=r"mask\.png") as e:
         PolygonElevation(anchor_mask=str(bad)).check_domain(RasterDomain(SHAPE, CELL))
-    with pytest.raises(InputFileError, match=r"missing\.png"):
+    assert e.value.key == "anchor_mask"
+    with pytest.raises(ParameterError, match=r"missing\.png"):
         PolygonElevation(anchor_mask=str(tmp_path / "missing.png")).check_domain(
             RasterDomain(SHAPE, CELL)
         )

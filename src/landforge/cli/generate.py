@@ -87,7 +87,8 @@ def _timings_table(timings: list[dict[str, object]]) -> Table:
     "formats",
     default=DEFAULT_FORMATS,
     show_default=True,
-    help="Comma-separated outputs: png16, r16, tiff, npz, preview.",
+    help="Comma-separated outputs: png16, r16, tiff, npz, preview, geojson, colormap, "
+    "rivermask, cells, svg.",
 )
 @click.option(
     "--layer",

@@ -32,7 +32,7 @@ from landforge.biomes.whittaker import (
     mark_water,
     smoothed_lookup,
 )
-from landforge.core.errors import ParameterError
+from landforge.core.errors import InputFileError, ParameterError
 from landforge.core.mesh import DualMesh
 from landforge.core.registry import register_stage
 from landforge.core.stage import Context, Intent, LayerUse, Param, Stage
@@ -49,7 +49,7 @@ from landforge.polygon.rasterize import (
     rasterize_regions,
     river_mask,
 )
-from landforge.polygon.rivers import mesh_rivers, river_segments
+from landforge.polygon.rivers import mesh_rivers, river_segments, vertex_catchment_area
 
 __all__ = [
     "AnchorTable",
@@ -138,9 +138,11 @@ class PolygonMesh(Stage):
         pts = lloyd(pts, extent, self.lloyd, backend=self.backend)
         pts = pts[_spatial_order(pts, *extent)]  # neighbours near in memory: faster passes
         mesh = build_mesh(pts, extent, origin, vertices=self.vertices, backend=self.backend)
+        # the vertices' catchment areas depend on the mesh only: made once, here, so an
+        # edit of a later step does not pay for them again
         return _with_map(
             terrain,
-            PolygonMap(mesh),
+            PolygonMap(mesh, {"area_t": vertex_catchment_area(mesh)}),
             f"polygon.mesh: {mesh.num_solid_regions} cells, {mesh.num_triangles} triangles",
         )
 
@@ -239,7 +241,10 @@ class PolygonElevation(Stage):
         extent, _ = map_extent(domain)
         _anchors(self.anchors, extent)
         if self.anchor_mask:  # reads the image: a missing or broken file fails here
-            anchors_from_mask(self.anchor_mask, extent, 1, np.random.default_rng(0))
+            try:
+                anchors_from_mask(self.anchor_mask, extent, 1, np.random.default_rng(0))
+            except InputFileError as exc:
+                raise ParameterError(str(exc), key="anchor_mask") from None
 
     def apply(self, terrain: Terrain, ctx: Context) -> Terrain:
         """The polygon map with ``elevation_r``, ``ocean_r``, ``lake_r``, ``coast_r``."""
@@ -523,6 +528,7 @@ class PolygonRivers(Stage):
             ocean_t,
             rain_t=rain_t,
             lake_t=lake_t,
+            area_t=pm.fields.get("area_t"),
             threshold=self.threshold,
             width_scale_m=self.width_scale,
             exponent=self.exponent,
@@ -533,16 +539,22 @@ class PolygonRivers(Stage):
         return _with_map(terrain, new, f"polygon.rivers: {n} river edges, {rv.num_lakes} lakes")
 
 
+def _corners(mesh: DualMesh, flag_r: NDArray[np.bool_]) -> tuple[NDArray[np.bool_], ...]:
+    f = np.asarray(flag_r, dtype=bool)[mesh.source_r]
+    t = mesh.triangles_s
+    return f[t[0::3]], f[t[1::3]], f[t[2::3]]
+
+
 def _triangle_any(mesh: DualMesh, flag_r: NDArray[np.bool_]) -> NDArray[np.bool_]:
     """Triangles with at least one flagged corner (ghost corners read their source)."""
-    f = np.asarray(flag_r, dtype=bool)[mesh.source_r]
-    return f[mesh.r_t].any(axis=1)
+    a, b, c = _corners(mesh, flag_r)
+    return a | b | c
 
 
 def _triangle_all(mesh: DualMesh, flag_r: NDArray[np.bool_]) -> NDArray[np.bool_]:
     """Triangles whose three corners are flagged."""
-    f = np.asarray(flag_r, dtype=bool)[mesh.source_r]
-    return f[mesh.r_t].all(axis=1)
+    a, b, c = _corners(mesh, flag_r)
+    return a & b & c
 
 
 # ---------------------------------------------------------------------------- rasterise
