@@ -344,7 +344,9 @@ def test_read_info_npz_and_tiff(tmp_path, terrain):
 # ---- export ---------------------------------------------------------------------------
 
 
-HEIGHTMAP_FORMATS = [f for f in hm.FORMATS if f != "geojson"]  # geojson needs river layers
+# the others need rivers, colour layers or a polygon map (tests/cli/test_polygon_errors.py)
+NEEDS_MORE = {"geojson", "colormap", "rivermask", "cells", "svg"}
+HEIGHTMAP_FORMATS = [f for f in hm.FORMATS if f not in NEEDS_MORE]
 
 
 def test_export_all(tmp_path, terrain):

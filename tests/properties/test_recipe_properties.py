@@ -10,8 +10,14 @@ from landforge.recipe import DomainSpec, Recipe, Step, dump_recipe, loads_recipe
 from tests.properties.strategies import out_of_range, valid_value
 
 STAGES = all_stages()
+# stages that make one layer from nothing (the polygon.* stages need a mesh, make none)
 GENERATORS = sorted(
-    sid for sid, cls in STAGES.items() if not cls().reads() and sid != "input.heightmap"
+    sid
+    for sid, cls in STAGES.items()
+    if not cls().reads()
+    and not cls().needed()
+    and len(cls().writes()) == 1
+    and sid != "input.heightmap"
 )
 
 
