@@ -9,13 +9,14 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def cone_velocities(cos_t, phi, d0, u, v, speed, vx, vy, vz):  # pragma: no cover - numba
-    """``speed * (cos_t d0 + sin_t cos(phi) u + sin_t sin(phi) v)`` into ``vx, vy, vz``."""
-    for i in range(cos_t.size):
+    """``speed * (cos_t d0 + sin_t cos(phi) u + sin_t sin(phi) v)`` into ``vx, vy, vz``
+    (element by element: the same on any number of threads)."""
+    for i in prange(cos_t.size):
         c = cos_t[i]
         s = math.sqrt(max(1.0 - c * c, 0.0))
         a = s * math.cos(phi[i])
@@ -25,10 +26,10 @@ def cone_velocities(cos_t, phi, d0, u, v, speed, vx, vy, vz):  # pragma: no cove
         vz[i] = speed[i] * (c * d0[2] + a * u[2] + b * v[2])
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def disk_offsets(size, r01, phi, ox, oy):  # pragma: no cover - numba
     """Offsets ``size * sqrt(r01) * (cos phi, sin phi)``: uniform over a disk."""
-    for i in range(r01.size):
+    for i in prange(r01.size):
         r = size * math.sqrt(r01[i])
         ox[i] = r * math.cos(phi[i])
         oy[i] = r * math.sin(phi[i])

@@ -961,10 +961,10 @@ def emit(
         parts["birth"].append(t)
         owner.append(np.full(n, i, dtype=np.int64))
 
-    birth = np.concatenate(parts["birth"])
+    birth = parts["birth"][0] if len(parts["birth"]) == 1 else np.concatenate(parts["birth"])
     if birth.size < 2 or bool((birth[1:] >= birth[:-1]).all()):  # already in birth order
-        arrays = {k: np.concatenate(v) for k, v in parts.items()}
-        emitter_idx = np.concatenate(owner)
+        arrays = {k: v[0] if len(v) == 1 else np.concatenate(v) for k, v in parts.items()}
+        emitter_idx = owner[0] if len(owner) == 1 else np.concatenate(owner)
     else:
         order = np.argsort(birth, kind="stable")  # emitters are concatenated in order
         arrays = {k: np.ascontiguousarray(np.concatenate(v)[order]) for k, v in parts.items()}
