@@ -36,11 +36,14 @@ histogram
     :func:`~landforge.analysis.histogram.average_histograms` and written as CSV and PNG
     (:func:`~landforge.analysis.histogram.write_histogram_csv`,
     :func:`~landforge.analysis.histogram.plot_histogram_png`) under ``--out`` (default: a
-    temporary directory, deleted). A plain loop: numba already uses both cores inside
-    each simulation. The loop stops once ``--hist-budget`` seconds have passed (0: no
-    limit); the time for all ``--hist-sims`` is then projected from the landscapes run
-    and the output says so. Target: < 600 s for 10,000 landscapes. The baseline runs
-    ``--baseline-hist-sims`` landscapes, scaled to ``--hist-sims``.
+    temporary directory, deleted). As ``landforge batch --jobs``, ``--hist-jobs``
+    processes (default: one per CPU) run chunks of 25 seeds each with numba on one
+    thread, and the histograms are averaged in seed order (``--hist-jobs 1``: a plain
+    loop, numba's threads inside each landscape). The loop stops once ``--hist-budget``
+    seconds have passed (0: no limit); the time for all ``--hist-sims`` is then
+    projected from the landscapes run and the output says so. Target: < 600 s for 10,000
+    landscapes. The baseline runs ``--baseline-hist-sims`` landscapes, scaled to
+    ``--hist-sims``.
 
 Baseline (written here, pure numpy, no numba): all particles advance together, one
 exact ballistic step per ``dt`` (gravity, no drag: the exact parabola, as landforge's
@@ -427,6 +430,22 @@ def bench_workload(
     ]
 
 
+def _one_thread() -> None:
+    import numba
+
+    numba.set_num_threads(1)
+
+
+def _hist_chunk(a: int, b: int, n: int, window: float, volume: float, bins: int) -> list:
+    """Histograms of landscapes ``a..b-1`` (a worker process's share)."""
+    ground = np.zeros(LANDSCAPE_SHAPE, np.float32)
+    out = []
+    for seed in range(a, b):
+        _, _, r = run_landforge(ground, n, window, volume, seed)
+        out.append(height_histogram(r.elevation, bins=bins, normalise="unit"))
+    return out
+
+
 def bench_histogram(
     sims: int,
     n: int,
@@ -437,6 +456,7 @@ def bench_histogram(
     baseline_sims: int,
     out: str | None,
     full: bool,
+    jobs: int = 1,
 ) -> list[Row]:
     shape = LANDSCAPE_SHAPE
     ground = np.zeros(shape, np.float32)
@@ -445,22 +465,59 @@ def bench_histogram(
     run_landforge(ground, min(n, 5000), window, volume, 0)  # warm-up
     print(
         f"{sims:,} landscapes requested, {n:,} particles each, seeds 0..{sims - 1}, "
-        f"{bins} bins, unit normalisation; budget {budget:g} s; {load()}",
+        f"{bins} bins, unit normalisation; budget {budget:g} s; {jobs} process(es); {load()}",
         flush=True,
     )
     hists = []
     t0 = time.perf_counter()
     c0 = time.process_time()
     last = t0
-    for seed in range(sims):
-        _, _, r = run_landforge(ground, n, window, volume, seed)
-        hists.append(height_histogram(r.elevation, bins=bins, normalise="unit"))
-        now = time.perf_counter()
-        if now - last > 60:
-            print(f"  {seed + 1:,} landscapes, {now - t0:.0f} s", flush=True)
-            last = now
-        if budget > 0 and now - t0 > budget and seed + 1 < sims:
-            break
+    if jobs <= 1:
+        for seed in range(sims):
+            _, _, r = run_landforge(ground, n, window, volume, seed)
+            hists.append(height_histogram(r.elevation, bins=bins, normalise="unit"))
+            now = time.perf_counter()
+            if now - last > 60:
+                print(f"  {seed + 1:,} landscapes, {now - t0:.0f} s", flush=True)
+                last = now
+            if budget > 0 and now - t0 > budget and seed + 1 < sims:
+                break
+    else:
+        # as `landforge batch --jobs`: one process per core, numba on one thread in each
+        # (landscapes are independent; chunks come back in seed order)
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        chunk = 25
+        starts = list(range(0, sims, chunk))
+        args = (n, window, volume, bins)
+        # spawn: safe beside numba's threads, as landforge batch
+        ctx = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(jobs, mp_context=ctx, initializer=_one_thread) as pool:
+            pending = {}
+            next_i = 0
+            done: dict[int, list] = {}
+            while next_i < len(starts) and len(pending) < 2 * jobs:
+                a = starts[next_i]
+                pending[a] = pool.submit(_hist_chunk, a, min(sims, a + chunk), *args)
+                next_i += 1
+            stopped = False
+            while pending:
+                a = min(pending)
+                done[a] = pending.pop(a).result()
+                now = time.perf_counter()
+                if now - last > 60:
+                    print(f"  {sum(map(len, done.values())):,} landscapes, {now - t0:.0f} s",
+                          flush=True)  # fmt: skip
+                    last = now
+                if budget > 0 and now - t0 > budget:
+                    stopped = True
+                if not stopped and next_i < len(starts):
+                    b = starts[next_i]
+                    pending[b] = pool.submit(_hist_chunk, b, min(sims, b + chunk), *args)
+                    next_i += 1
+        for a in sorted(done):
+            hists.extend(done[a])
     avg = average_histograms(hists)
     elapsed = time.perf_counter() - t0
     cpu = time.process_time() - c0
@@ -470,7 +527,7 @@ def bench_histogram(
     proj_target = per * HIST_TARGET_SIMS
     print(
         f"landforge: {ran:,} landscapes in {elapsed:.1f} s ({per * 1e3:.1f} ms each, "
-        f"cpu {cpu / elapsed:.2f} cores busy)"
+        + (f"cpu {cpu / elapsed:.2f} cores busy)" if jobs <= 1 else f"{jobs} processes)")
         + (
             f"; stopped at the budget, all {sims:,} projected at {projected:.0f} s"
             if ran < sims
@@ -541,6 +598,13 @@ def main(argv: list[str] | None = None) -> None:
             help=f"default {default}, --quick {quick}",
         )
     ap.add_argument("--out", default=None, help="keep the averaged histogram here (CSV, PNG)")
+    ap.add_argument(
+        "--hist-jobs",
+        type=int,
+        default=os.cpu_count() or 1,
+        help="histogram worker processes, one numba thread each (default: the CPUs; 1: a "
+        "plain loop with numba's threads inside each landscape)",
+    )
     args = ap.parse_args(argv)
     for name, (default, quick) in DEFAULTS.items():
         if getattr(args, name) is None:
@@ -606,6 +670,7 @@ def main(argv: list[str] | None = None) -> None:
                 args.baseline_hist_sims,
                 args.out,
                 args.hist_sims == HIST_TARGET_SIMS and args.hist_particles == 100_000,
+                args.hist_jobs,
             ),
         ),
     }
