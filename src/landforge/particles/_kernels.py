@@ -221,6 +221,69 @@ def _gap(h, inv, k, x, y, z, vx, vy, vz, ax, ay, az, t):
     return z + vz * e + az * f - surface(h, inv, x + vx * e + ax * f, y + vy * e + ay * f)
 
 
+@njit(cache=True, inline="always")
+def _surface_slope(h, inv, x, y):
+    """Bilinear height at ``(x, y)`` and its gradient (m/m), clamped like :func:`surface`
+    (the gradient is 0 along an axis where the point is clamped)."""
+    rows, cols = h.shape
+    gx = x * inv
+    gy = y * inv
+    fx = min(max(gx, 0.0), cols - 1.0)
+    fy = min(max(gy, 0.0), rows - 1.0)
+    c = min(int(fx), cols - 2)
+    r = min(int(fy), rows - 2)
+    u = fx - c
+    v = fy - r
+    h00 = h[r, c]
+    h01 = h[r, c + 1]
+    h10 = h[r + 1, c]
+    h11 = h[r + 1, c + 1]
+    z = (h00 * (1.0 - u) + h01 * u) * (1.0 - v) + (h10 * (1.0 - u) + h11 * u) * v
+    sx = ((h01 - h00) * (1.0 - v) + (h11 - h10) * v) * inv
+    sy = ((h10 - h00) * (1.0 - u) + (h11 - h01) * u) * inv
+    if gx != fx:
+        sx = 0.0
+    if gy != fy:
+        sy = 0.0
+    return z, sx, sy
+
+
+@njit(cache=True)
+def land_newton(h, inv, k, x, y, z, vx, vy, vz, ax, ay, az, ta, tb, t0):
+    """Root of the gap in ``[ta, tb]`` (gap(ta) > 0 >= gap(tb)) by Newton's method from
+    ``t0`` on the exact curve and the bilinear surface's gradient, kept inside a bracket
+    that every step narrows; falls back to :func:`refine` if 8 steps do not converge.
+    The chord's root is within ``g dt^2 / 8`` of the curve's, so 2 or 3 steps do."""
+    tol = 1e-14 * max(tb, 1.0)
+    ftol = 1e-13 * (1.0 + abs(z))
+    t = min(max(t0, ta), tb)
+    for _ in range(8):
+        p1, p2 = _phis(k * t)
+        e = t * p1
+        f = t * t * p2
+        ek = 1.0 - k * e
+        px = x + vx * e + ax * f
+        py = y + vy * e + ay * f
+        pz = z + vz * e + az * f
+        sz, sx, sy = _surface_slope(h, inv, px, py)
+        g = pz - sz
+        if abs(g) <= ftol:
+            return t
+        if g > 0.0:
+            ta = t
+        else:
+            tb = t
+        if tb - ta <= tol:
+            return tb
+        # velocity on the curve: v(t) = v0 e^{-kt} + a (1 - e^{-kt}) / k = v0 ek + a e
+        dg = (vz * ek + az * e) - sx * (vx * ek + ax * e) - sy * (vy * ek + ay * e)
+        tn = t - g / dg if dg != 0.0 else -1.0
+        if not (ta < tn < tb):
+            tn = 0.5 * (ta + tb)
+        t = tn
+    return refine(h, inv, k, x, y, z, vx, vy, vz, ax, ay, az, ta, tb)
+
+
 @njit(cache=True)
 def refine(h, inv, k, x, y, z, vx, vy, vz, ax, ay, az, ta, tb):
     """Root of the gap on the exact curve in ``[ta, tb]`` (gap(ta) > 0 >= gap(tb)),
@@ -433,6 +496,7 @@ def _fly(
             tb = -1.0
             s = chord_hit(h, inv, x, y, z, x1, y1, z1)
             g1 = z1 - surface(h, inv, x1, y1)
+            ts = hstep
             if s >= 0.0:
                 ts = s * hstep
                 if ts <= 0.0:
@@ -445,7 +509,11 @@ def _fly(
             elif g1 <= 0.0:
                 ta, tb = 0.0, hstep
             if tb >= 0.0:
-                tl = refine(h, inv, k, x, y, z, vx, vy, vz, ax, ay, az, ta, tb) if tb > ta else tb
+                tl = (
+                    land_newton(h, inv, k, x, y, z, vx, vy, vz, ax, ay, az, ta, tb, ts)
+                    if tb > ta
+                    else tb
+                )
                 q1, q2 = _phis(k * tl)
                 el = tl * q1
                 fl = tl * tl * q2
