@@ -80,3 +80,18 @@ def test_the_polygon_exports_are_written(tmp_path: Path) -> None:
     cells = json.loads((out / "cells.geojson").read_text())
     assert cells["type"] == "FeatureCollection" and len(cells["features"]) > 250
     assert {"elevation", "biome", "biome_name"} <= set(cells["features"][0]["properties"])
+
+
+def test_default_outputs_add_the_colour_map_and_river_mask(tmp_path: Path) -> None:
+    p = tmp_path / "r.toml"
+    p.write_text(HEAD + PIPE.format(mesh="cells = 300\n", elevation="", biomes=""))
+    outs = []
+    for k in range(2):
+        out = tmp_path / f"out{k}"
+        r = CliRunner().invoke(cli, ["generate", str(p), "-q", "-o", str(out)])
+        assert r.exit_code == 0, r.output
+        outs.append(out)
+    names = {f.name for f in outs[0].iterdir()}
+    assert {"heightmap.png", "colormap.png", "river_mask.png", "preview.png"} <= names
+    for name in ("heightmap.png", "colormap.png", "river_mask.png"):  # bit-identical images
+        assert (outs[0] / name).read_bytes() == (outs[1] / name).read_bytes(), name

@@ -262,3 +262,27 @@ def test_stages_need_a_polygon_map_when_called_directly():
     for stage in (PolygonElevation(), PolygonMoisture(), PolygonRivers(), PolygonRasterize()):
         with pytest.raises(RecipeError, match=r"polygon\.mesh"):
             stage.apply(t, Context.for_step(1, "s"))
+
+
+def test_rivers_before_moisture_make_their_banks_wetter():
+    base = _recipe()
+    steps = {s.id: s for s in base.steps}
+    order = ("mesh", "elevation", "rivers", "moisture", "biomes", "raster")
+    dry = Step("moisture", "polygon.moisture", {"river_proximity": False, "wind": False})
+    wet = Step("moisture", "polygon.moisture", {"wind": False})
+    out = {}
+    for name, moist in (("dry", dry), ("wet", wet)):
+        r = Recipe(
+            seed=base.seed,
+            domain=base.domain,
+            steps=tuple(moist if i == "moisture" else steps[i] for i in order),
+        )
+        out[name] = run(resolve_recipe(r)).attrs["polygon"]
+    from landforge.polygon.rivers import river_regions
+
+    pm = out["wet"]
+    banks = river_regions(pm.mesh, pm.rivers)[: pm.mesh.num_solid_regions]
+    assert banks.any()
+    m_wet = out["wet"]["moisture_r"][: pm.mesh.num_solid_regions]
+    m_dry = out["dry"]["moisture_r"][: pm.mesh.num_solid_regions]
+    assert (m_wet >= m_dry - 1e-6).all() and m_wet[banks].mean() > m_dry[banks].mean() + 0.05

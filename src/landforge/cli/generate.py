@@ -85,10 +85,10 @@ def _timings_table(timings: list[dict[str, object]]) -> Table:
 @click.option(
     "--format",
     "formats",
-    default=DEFAULT_FORMATS,
-    show_default=True,
-    help="Comma-separated outputs: png16, r16, tiff, npz, preview, geojson, colormap, "
-    "rivermask, cells, svg.",
+    default=None,
+    help=f"Comma-separated outputs: png16, r16, tiff, npz, preview, geojson, colormap, "
+    f"rivermask, cells, svg. Default: {DEFAULT_FORMATS}, plus colormap and rivermask when "
+    "the recipe writes colour and river_mask layers.",
 )
 @click.option(
     "--layer",
@@ -112,7 +112,7 @@ def command(
     size: str | None,
     cell_size: float | None,
     overrides: tuple[str, ...],
-    formats: str,
+    formats: str | None,
     layer: str,
     timings: bool,
     output: str,
@@ -127,7 +127,7 @@ def command(
     the_recipe = build_recipe(
         recipe, preset, seed=seed, size=size, cell_size=cell_size, overrides=overrides
     )
-    fmt = _parse_formats(formats)
+    fmt = _parse_formats(formats or DEFAULT_FORMATS)
     resolved = resolve_recipe(the_recipe)  # validates everything before any compute
     folder = Path(output)
     _prepare_output(folder)
@@ -143,6 +143,11 @@ def command(
 
     from landforge.io import export
 
+    if formats is None:  # the default set, plus the maps this recipe has layers for
+        if all(c in terrain for c in ("colour_red", "colour_green", "colour_blue")):
+            fmt.append("colormap")
+        if "river_mask" in terrain:
+            fmt.append("rivermask")
     recipe_text = dump_recipe(resolved)
     staging = Path(tempfile.mkdtemp(prefix=".landforge-tmp-", dir=folder))
     try:

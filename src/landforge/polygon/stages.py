@@ -49,7 +49,12 @@ from landforge.polygon.rasterize import (
     rasterize_regions,
     river_mask,
 )
-from landforge.polygon.rivers import mesh_rivers, river_segments, vertex_catchment_area
+from landforge.polygon.rivers import (
+    mesh_rivers,
+    river_regions,
+    river_segments,
+    vertex_catchment_area,
+)
 
 __all__ = [
     "AnchorTable",
@@ -291,7 +296,9 @@ class PolygonMoisture(Stage):
     """Moisture from proximity to water and noise, optionally with a wind model.
 
     Proximity is ``exp(-d / decay_length)`` of the distance over the mesh to the sea
-    and lakes; ``noise_weight`` mixes in fBm. With ``wind``, humidity blows from the sea
+    and lakes, and to the rivers' banks when a ``polygon.rivers`` step ran before this one
+    (rivers after moisture are weighted by its rainfall instead: choose the order);
+    ``noise_weight`` mixes in fBm. With ``wind``, humidity blows from the sea
     along ``wind_direction``, rains out where the ground rises (windward slopes) and
     leaves a rain shadow behind ranges (mapgen4's model); its rainfall also weights the
     river flow of ``polygon.rivers``.
@@ -333,6 +340,9 @@ class PolygonMoisture(Stage):
     capacity_height: Annotated[
         float, Param("Height over which the air's capacity falls to zero.", unit="m", gt=0)
     ] = 3000.0
+    river_proximity: Annotated[
+        bool, Param("Count river banks as water for proximity (when polygon.rivers ran before).")
+    ] = True
 
     uses = ()
     needs = (ELEVATION,)
@@ -343,6 +353,8 @@ class PolygonMoisture(Stage):
         pm = polygon_map(terrain, self.id)
         ocean = pm.need("ocean_r", self.id)
         water = ocean | pm.need("lake_r", self.id)
+        if self.river_proximity and pm.rivers is not None:  # a polygon.rivers step ran first
+            water = water | river_regions(pm.mesh, pm.rivers)
         mo = polygon_moisture(
             pm.mesh,
             pm.need("elevation_r", self.id),
