@@ -38,6 +38,7 @@ from landforge.core.mesh import DualMesh
 from landforge.core.rng import as_generator
 from landforge.noise import fbm_points
 from landforge.polygon import _graph_kernels as _gk
+from landforge.polygon.points import check_extent as _check_extent
 
 __all__ = [
     "Anchor",
@@ -119,20 +120,6 @@ class PolygonElevation:
 
 
 # ---- validation helpers ----------------------------------------------------------------
-
-
-def _check_extent(extent: Sequence[float]) -> tuple[float, float]:
-    try:
-        w, h = (float(v) for v in extent)
-    except (TypeError, ValueError):
-        raise ParameterError(
-            f"extent must be (width, height) in metres; got {extent!r}", key="extent"
-        ) from None
-    if not (np.isfinite(w) and np.isfinite(h) and w > 0 and h > 0):
-        raise ParameterError(
-            f"extent must be two finite positive lengths; got {extent!r}", key="extent"
-        )
-    return w, h
 
 
 def _check_water_level(water_level: float) -> float:

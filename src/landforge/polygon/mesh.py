@@ -39,6 +39,7 @@ from landforge.core.errors import ParameterError
 from landforge.core.mesh import DualMesh
 from landforge.polygon import _points_kernels as _k
 from landforge.polygon._triangulate import Backend, resolve_backend, triangulate
+from landforge.polygon.points import check_extent as _check_extent
 
 __all__ = [
     "Backend",
@@ -67,20 +68,6 @@ class VertexMode(StrEnum):
 
 
 # ---- validation ----------------------------------------------------------------------
-
-
-def _check_extent(extent: tuple[float, float]) -> tuple[float, float]:
-    try:
-        w, h = (float(v) for v in extent)
-    except (TypeError, ValueError):
-        raise ParameterError(
-            f"extent must be (width, height) in metres; got {extent!r}", key="extent"
-        ) from None
-    if not (math.isfinite(w) and math.isfinite(h) and w > 0.0 and h > 0.0):
-        raise ParameterError(
-            f"extent must be two positive finite numbers; got {extent!r}", key="extent"
-        )
-    return w, h
 
 
 def _check_points(points: NDArray[np.float64], w: float, h: float) -> NDArray[np.float64]:

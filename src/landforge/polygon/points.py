@@ -66,7 +66,9 @@ def _check_count(count: int) -> int:
     return int(count)
 
 
-def _check_extent(extent: tuple[float, float]) -> tuple[float, float]:
+def check_extent(extent: tuple[float, float]) -> tuple[float, float]:
+    """``(width, height)`` as two positive finite floats, or a ParameterError naming
+    ``extent``."""
     try:
         w, h = (float(v) for v in extent)
     except (TypeError, ValueError):
@@ -115,7 +117,7 @@ def uniform_points(
     ((5, 2), True)
     """
     n = _check_count(count)
-    w, h = _check_extent(extent)
+    w, h = check_extent(extent)
     rng = _check_rng(rng)
     return rng.random((n, 2)) * np.array([w, h])
 
@@ -166,7 +168,7 @@ def jittered_points(
     [[0.5, 0.5], [1.5, 0.5], [0.5, 1.5], [1.5, 1.5]]
     """
     n = _check_count(count)
-    w, h = _check_extent(extent)
+    w, h = check_extent(extent)
     rng = _check_rng(rng)
     jitter = float(jitter)
     if not 0.0 <= jitter <= 1.0:
@@ -196,7 +198,7 @@ def poisson_radius(count: int, extent: tuple[float, float]) -> float:
     7.87
     """
     n = _check_count(count)
-    w, h = _check_extent(extent)
+    w, h = check_extent(extent)
     a = _C_AREA * w * h
     b = _C_EDGE * 2.0 * (w + h)
     q = (-b + math.sqrt(b * b + 4.0 * a * n)) / (2.0 * a)  # q = 1 / r
@@ -256,7 +258,7 @@ def poisson_points(
     True
     """
     n = _check_count(count)
-    w, h = _check_extent(extent)
+    w, h = check_extent(extent)
     rng = _check_rng(rng)
     if radius is None:
         r = poisson_radius(n, (w, h))
