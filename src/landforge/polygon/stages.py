@@ -17,7 +17,6 @@ cell_size``, its lower-left corner half a cell before the first cell centre.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Annotated, Any, ClassVar
 
 import numpy as np
@@ -530,9 +529,11 @@ class PolygonRivers(Stage):
         lake_t = _triangle_all(mesh, pm.need("lake_r", self.id)) & ~ocean_t
         rain_t = None
         if self.use_rainfall and "rainfall_r" in pm:
+            # rainfall relative to the land's mean, so `threshold` stays an area in m²
             rain = pm["rainfall_r"].astype(np.float64)
-            land = ~(pm["ocean_r"] | pm["lake_r"])
-            mean = float(rain[: mesh.num_solid_regions][land[: mesh.num_solid_regions]].mean() or 1)
+            ns = mesh.num_solid_regions
+            land_rain = rain[:ns][~(pm["ocean_r"] | pm["lake_r"])[:ns]]
+            mean = float(land_rain.mean()) if land_rain.size else 0.0
             rain_t = elevation_t(mesh, rain / (mean if mean > 0 else 1.0)).astype(np.float64)
         rv = mesh_rivers(
             mesh,
@@ -728,8 +729,3 @@ class PolygonRasterize(Stage):
             "colour_green": np.ascontiguousarray(rgb[..., 1]),
             "colour_blue": np.ascontiguousarray(rgb[..., 2]),
         }
-
-
-def anchor_mask_path(text: str) -> Path:
-    """The anchor mask path of a recipe, as a Path (for messages)."""
-    return Path(text)
