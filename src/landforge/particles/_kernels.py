@@ -35,7 +35,7 @@ CONE = 2
 BLOCK = 8  # cells per side of a block of the max-height pyramid used to skip free flight
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _phis(s):
     """``phi1(s) = (1 - e^{-s}) / s`` and ``phi2(s) = (s - 1 + e^{-s}) / s^2``, stably."""
     if s < 1e-3:
@@ -47,7 +47,7 @@ def _phis(s):
     return -em / s, (s + em) / (s * s)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def surface(h, inv, x, y):
     """Bilinear height at ``(x, y)`` metres (clamped to the workspace)."""
     rows, cols = h.shape
@@ -62,7 +62,7 @@ def surface(h, inv, x, y):
     ) * v
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def block_max(h):
     """Max of the nodes of every ``BLOCK`` x ``BLOCK`` group of bilinear patches."""
     rows, cols = h.shape
@@ -79,7 +79,7 @@ def block_max(h):
     return out
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _local_max(bmax, rows, cols, inv, x0, y0, x1, y1):
     """Upper bound of the surface over the bounding box of two points."""
     c0 = min(int(min(max(min(x0, x1) * inv, 0.0), cols - 1.0)), cols - 2) // BLOCK
@@ -93,7 +93,7 @@ def _local_max(bmax, rows, cols, inv, x0, y0, x1, y1):
     return m
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _cell_root(h, c, r, fx0, fy0, z0, dfx, dfy, dz, s_lo, s_hi):
     """Smallest ``s`` in ``[s_lo, s_hi]`` where the chord ``z0 + dz s`` meets the bilinear
     patch of cell ``(r, c)`` going down (exact quadratic); ``-1`` if none."""
@@ -132,7 +132,7 @@ def _cell_root(h, c, r, fx0, fy0, z0, dfx, dfy, dz, s_lo, s_hi):
     return -1.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def chord_hit(h, inv, x0, y0, z0, x1, y1, z1):
     """First parameter ``s`` in [0, 1] where the segment p0 -> p1 meets the bilinear
     surface going down, walking the patches its xy projection crosses; ``-1`` if none."""
@@ -212,7 +212,7 @@ def chord_hit(h, inv, x0, y0, z0, x1, y1, z1):
     return -1.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _gap(h, inv, k, x, y, z, vx, vy, vz, ax, ay, az, t):
     """Height above the surface of the exact trajectory ``t`` seconds after the state."""
     p1, p2 = _phis(k * t)
@@ -221,7 +221,7 @@ def _gap(h, inv, k, x, y, z, vx, vy, vz, ax, ay, az, t):
     return z + vz * e + az * f - surface(h, inv, x + vx * e + ax * f, y + vy * e + ay * f)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _surface_slope(h, inv, x, y):
     """Bilinear height at ``(x, y)`` and its gradient (m/m), clamped like :func:`surface`
     (the gradient is 0 along an axis where the point is clamped)."""
@@ -248,7 +248,7 @@ def _surface_slope(h, inv, x, y):
     return z, sx, sy
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def land_newton(h, inv, k, x, y, z, vx, vy, vz, ax, ay, az, ta, tb, t0):
     """Root of the gap in ``[ta, tb]`` (gap(ta) > 0 >= gap(tb)) by Newton's method from
     ``t0`` on the exact curve and the bilinear surface's gradient, kept inside a bracket
@@ -284,7 +284,7 @@ def land_newton(h, inv, k, x, y, z, vx, vy, vz, ax, ay, az, ta, tb, t0):
     return refine(h, inv, k, x, y, z, vx, vy, vz, ax, ay, az, ta, tb)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def refine(h, inv, k, x, y, z, vx, vy, vz, ax, ay, az, ta, tb):
     """Root of the gap on the exact curve in ``[ta, tb]`` (gap(ta) > 0 >= gap(tb)),
     by the Illinois variant of regula falsi, guarded by bisection."""
@@ -317,7 +317,7 @@ def refine(h, inv, k, x, y, z, vx, vy, vz, ax, ay, az, ta, tb):
     return tb
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _fold(p, v, top, bounds):
     """Apply the workspace bound ``[0, top]`` to one coordinate; returns (p, v, inside)."""
     if 0.0 <= p <= top:
@@ -342,7 +342,7 @@ def _fold(p, v, top, bounds):
     return min(max(q, 0.0), top), v, True
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _inside_1d(p0, p1, v0, w, k, t, top, e, f, a):
     """Whether the exact coordinate stays in ``[0, top]`` over ``[0, t]`` (its velocity
     ``w + (v0 - w) e^{-ks}`` is monotone, so the path is unimodal: check the two ends and
@@ -360,7 +360,7 @@ def _inside_1d(p0, p1, v0, w, k, t, top, e, f, a):
     return 0.0 <= pm <= top
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _fly(
     h,
     bmax,
@@ -544,7 +544,7 @@ def _fly(
     return EXPIRED, np.nan, np.nan, 0.0
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, error_model="numpy", parallel=True)
 def fly_batch(
     h,
     bmax,
@@ -614,7 +614,7 @@ def fly_batch(
         speed2[i] = s2
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _weight(kind, d2, lam):
     """Kernel weight at squared distance ``d2`` (0 outside the radius ``lam``), branch-free
     in ``d2`` so the loops over a kernel vectorise."""
@@ -627,7 +627,7 @@ def _weight(kind, d2, lam):
     return math.exp(-2.0 * d2 / l2) if d2 < l2 else 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def splat(h, acc, bmax, mask, use_mask, cell, x0, y0, lam, kind, vol, sign):
     """Add ``sign * vol`` m³ around ``(x0, y0)`` with the kernel of radius ``lam``.
 
@@ -645,7 +645,7 @@ def splat(h, acc, bmax, mask, use_mask, cell, x0, y0, lam, kind, vol, sign):
     return applied
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def splat_core(h, acc, use_acc, mask, use_mask, cell, x0, y0, lam, kind, vol, sign):
     """The node loops of :func:`splat`: returns ``(volume, top, r0, r1, c0, c1)``, the
     highest node it left and the node rectangle it wrote (``acc`` only if ``use_acc``)."""
@@ -702,7 +702,7 @@ def splat_core(h, acc, use_acc, mask, use_mask, cell, x0, y0, lam, kind, vol, si
     return applied * area, top, r, r + 1, c, c + 1
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _bump_max(bmax, r0, r1, c0, c1, value):
     """Raise every block holding a node of ``r0..r1`` x ``c0..c1`` to at least ``value``
     (a conservative bound: the block maxima stay upper bounds of the surface)."""
@@ -717,7 +717,7 @@ def _bump_max(bmax, r0, r1, c0, c1, value):
                 bmax[br, bc] = value
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def roll(h, cell, tan_a, x0, y0):
     """Steepest-descent walk over 8-neighbours from the node nearest ``(x0, y0)`` while
     the slope exceeds ``tan_a``; returns the new point (unchanged if it did not move)."""
@@ -754,7 +754,7 @@ def roll(h, cell, tan_a, x0, y0):
     return x0, y0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def deposit_batch(
     h,
     acc,
@@ -807,7 +807,7 @@ def deposit_batch(
     return total
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, error_model="numpy", inline="always")
 def _chord(x0, w, inv, cols):
     """Columns ``c0..c1`` of the nodes within ``w`` of ``x0`` (cell ``1 / inv``), clipped."""
     c0 = max(math.ceil((x0 - w) * inv), 0)
@@ -815,7 +815,7 @@ def _chord(x0, w, inv, cols):
     return c0, c1
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def splat_rows(h, mask, use_mask, cell, x0, y0, lam, kind, vol, sign, lo, hi, aa):
     """:func:`splat_core` without the ``acc`` grid and the running maximum, walking each
     row only over its chord of the disk (the nodes outside weigh 0 for every kernel).
@@ -906,7 +906,7 @@ def splat_rows(h, mask, use_mask, cell, x0, y0, lam, kind, vol, sign, lo, hi, aa
     return applied * area, r, r + 1, c, c + 1
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def refresh_blocks(h, bmax, order, applied, boxes):
     """Recompute exactly the max-height blocks holding any node a batch's deposits wrote
     (``boxes[q] = r0, r1, c0, c1`` of every position ``q`` that applied material)."""
@@ -937,7 +937,7 @@ def refresh_blocks(h, bmax, order, applied, boxes):
 STRIP_COLOURS = 3
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, error_model="numpy", parallel=True)
 def deposit_strips(
     h,
     mask,
@@ -1054,7 +1054,7 @@ def deposit_strips(
     return order
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def finish_strips(h, bmax, order, applied, boxes, refresh):
     """The ordered part of :func:`deposit_strips`: the volume total in particle order and,
     for deposits (``refresh``), the exact maxima of the blocks the batch wrote (an
@@ -1076,7 +1076,7 @@ def finish_strips(h, bmax, order, applied, boxes, refresh):
     return total
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def relax(h, dep, cell, tan_a, max_sweeps):
     """Move deposited material downhill (volume-conserving) until no node holding deposit
     drops to an 8-neighbour by more than ``tan_a * distance`` (to ``1e-9 * cell``).
