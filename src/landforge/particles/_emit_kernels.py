@@ -35,6 +35,17 @@ def disk_offsets(size, r01, phi, ox, oy):  # pragma: no cover - numba
         oy[i] = r * math.sin(phi[i])
 
 
+@njit(cache=True)
+def first_bad(a, lo, hi, open_lo):  # pragma: no cover - numba
+    """Index of the first value of ``a`` that is not finite or outside ``[lo, hi]``
+    (``(lo, hi]`` with ``open_lo``), or -1: one pass, no temporaries."""
+    for i in range(a.size):
+        v = a[i]
+        if not (math.isfinite(v) and v <= hi and (v > lo if open_lo else v >= lo)):
+            return i
+    return -1
+
+
 def as_f64(a: object) -> np.ndarray:
     """A contiguous float64 copy-free view when possible."""
     return np.ascontiguousarray(a, dtype=np.float64)

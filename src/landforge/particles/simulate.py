@@ -64,6 +64,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from landforge.core.errors import ParameterError, ShapeError
+from landforge.particles import _emit_kernels as _ek
 from landforge.particles import _kernels as _k
 
 __all__ = ["Bounds", "Kernel", "Mode", "ParticleResult", "simulate_particles"]
@@ -146,18 +147,16 @@ def _per_particle(
         a = np.full(n, float(a))
     if a.ndim != 1 or a.shape[0] != n:
         raise ShapeError(f"{key} must be a scalar or have length {n} (as x); got {a.shape}")
-    if a.size and not np.isfinite(a).all():
-        raise ParameterError("must be finite (no NaN or inf)", key=key)
-    lo_bad = (a <= lo) if open_lo else (a < lo)
-    hi_bad = (a > hi) if hi is not None else np.zeros(n, bool)
-    bad = lo_bad | hi_bad
-    if bad.any():
+    a = np.ascontiguousarray(a)
+    bad = _ek.first_bad(a, lo, math.inf if hi is None else hi, open_lo)
+    if bad >= 0:
+        v = float(a[bad])
+        if not math.isfinite(v):
+            raise ParameterError("must be finite (no NaN or inf)", key=key)
         lo_s = f"> {lo:g}" if open_lo else f">= {lo:g}"
         allowed = lo_s if hi is None else f"in {'(' if open_lo else '['}{lo:g}, {hi:g}]"
-        raise ParameterError(
-            f"must be {allowed}; got {a[bad][0]!r} (particle {int(np.argmax(bad))})", key=key
-        )
-    return np.ascontiguousarray(a)
+        raise ParameterError(f"must be {allowed}; got {v!r} (particle {bad})", key=key)
+    return a
 
 
 def _grid(
