@@ -286,3 +286,26 @@ def test_rivers_before_moisture_make_their_banks_wetter():
     m_wet = out["wet"]["moisture_r"][: pm.mesh.num_solid_regions]
     m_dry = out["dry"]["moisture_r"][: pm.mesh.num_solid_regions]
     assert (m_wet >= m_dry - 1e-6).all() and m_wet[banks].mean() > m_dry[banks].mean() + 0.05
+
+
+def test_filled_depressions_are_drawn_as_lakes_that_drain_through_their_outlet():
+    result = run(resolve_recipe(_recipe(cells=4000)))  # enough cells for whole lakes
+    pm: PolygonMap = result.attrs["polygon"]
+    rv = pm.rivers
+    flooded = pm["flood_lake_r"][: pm.mesh.num_solid_regions]
+    land = ~(pm["ocean_r"] | pm["lake_r"])[: pm.mesh.num_solid_regions]
+    assert (flooded <= land).all()
+    # every vertex of a flooded cell is under a lake, and every lake has one dry outlet
+    tri = pm.mesh.triangles_s
+    for r in np.flatnonzero(flooded):
+        assert (rv.lake_id_t[np.flatnonzero(tri == r) // 3] >= 0).all()
+    assert (rv.lake_outlet >= 0).all() and (rv.lake_id_t[rv.lake_outlet] < 0).all()
+    # on the grid: lake pixels where the nearest cell is a flooded cell, coded as lake
+    from landforge.biomes.whittaker import BiomeCode
+    from landforge.polygon.rasterize import nearest_regions
+
+    cell = pm.mesh.source_r[nearest_regions(pm.mesh, result.domain)]
+    under = pm["flood_lake_r"][cell]
+    assert under.any(), "the fixture has no lake cell"
+    assert (result["lake_mask"][under] == 1.0).all()
+    assert (result["biome"][under] == BiomeCode.LAKE).all()

@@ -547,9 +547,26 @@ class PolygonRivers(Stage):
             exponent=self.exponent,
             max_width=self.max_width or None,
         )
-        new = pm.with_fields(flow_t=rv.flow_t, width_t=rv.width_t).with_rivers(rv)
+        new = pm.with_fields(
+            flow_t=rv.flow_t, width_t=rv.width_t, flood_lake_r=_flooded_cells(mesh, rv, pm)
+        ).with_rivers(rv)
         n = int((rv.width_t > 0).sum())
         return _with_map(terrain, new, f"polygon.rivers: {n} river edges, {rv.num_lakes} lakes")
+
+
+def _flooded_cells(mesh: DualMesh, rv: Any, pm: PolygonMap) -> NDArray[np.bool_]:
+    """Land cells whose every Voronoi vertex lies under one of the rivers' lakes (the
+    depressions priority-flood filled): drawn as lakes, each of which drains through its
+    outlet. Ghost cells copy their source."""
+    ns = mesh.num_solid_regions
+    under = (rv.lake_id_t >= 0).astype(np.float64)
+    r = mesh.triangles_s  # each side starts at a distinct corner: one (cell, vertex) pair
+    incident = np.bincount(r, minlength=mesh.num_regions)
+    flooded = np.bincount(r, weights=under[np.arange(r.size) // 3], minlength=mesh.num_regions)
+    out = (incident > 0) & (flooded == incident)
+    out[ns:] = False
+    out &= ~(pm["ocean_r"] | pm["lake_r"])
+    return out[mesh.source_r]
 
 
 def _corners(mesh: DualMesh, flag_r: NDArray[np.bool_]) -> tuple[NDArray[np.bool_], ...]:
@@ -662,7 +679,10 @@ class PolygonRasterize(Stage):
         cell_of = rasterize_nearest(mesh, np.arange(mesh.num_regions), domain)
         src = mesh.source_r
         ocean = pm.need("ocean_r", self.id)[src][cell_of]
-        lake = pm.need("lake_r", self.id)[src][cell_of]
+        lake_r = pm.need("lake_r", self.id)
+        if "flood_lake_r" in pm:  # the rivers' filled depressions are lakes too
+            lake_r = lake_r | pm["flood_lake_r"]
+        lake = lake_r[src][cell_of]
         out: dict[str, NDArray[np.float32]] = {
             "elevation": layers["elevation"],
             "ocean_mask": ocean.astype(np.float32),
@@ -707,6 +727,7 @@ class PolygonRasterize(Stage):
         y_local = np.broadcast_to((domain.y() - mesh.origin[1])[:, None], elev.shape)
         temp, prec = stage.climate(elev, np.clip(moist, 0.0, 1.0), y_local)
         codes = pm["biome_r"][mesh.source_r][cell_of].astype(np.float32)
+        codes[water & (codes != BiomeCode.OCEAN)] = BiomeCode.LAKE
         if stage.smooth:
             rgb = smoothed_lookup(stage.sigma).colour(temp, prec)
         else:
@@ -714,6 +735,8 @@ class PolygonRasterize(Stage):
         # water and beach cells keep their own colour (sea, lake, sand)
         special = np.isin(codes, [BiomeCode.OCEAN, BiomeCode.LAKE, BiomeCode.BEACH])
         cell_rgb = pm["colour_r"][mesh.source_r][cell_of]
+        lake_rgb = colour_of(np.array([BiomeCode.LAKE]))[0]
+        cell_rgb = np.where((codes == BiomeCode.LAKE)[..., None], lake_rgb, cell_rgb)
         rgb = np.where(special[..., None], cell_rgb, rgb)
         if self.hillshade > 0:
             relief = np.where(water, 0.0, np.maximum(elev, 0.0))
