@@ -227,8 +227,9 @@ class Stage:
     """True if output depends only on world coordinates (a window of a larger domain
     equals the same window generated alone)."""
     needs: ClassVar[tuple[str, ...]] = ()
-    """Products of earlier steps this stage needs besides layers (names of terrain
-    attributes such as ``"polygon.mesh"``); recipe validation checks the order."""
+    """Products of earlier steps this stage needs besides layers, by name (such as
+    ``"polygon_mesh"``; the objects ride in ``terrain.attrs``); recipe validation checks
+    the order."""
     provides: ClassVar[tuple[str, ...]] = ()
     """Products this stage makes besides layers, for later steps' :attr:`needs`."""
 
