@@ -309,3 +309,38 @@ def test_filled_depressions_are_drawn_as_lakes_that_drain_through_their_outlet()
     assert under.any(), "the fixture has no lake cell"
     assert (result["lake_mask"][under] == 1.0).all()
     assert (result["biome"][under] == BiomeCode.LAKE).all()
+
+
+def test_the_fused_colour_map_equals_the_numpy_composition():
+    """The one-pass colour kernel against the same steps in numpy (rasterize.colour_map for
+    the hillshade, where/clip for the rest) on a random map."""
+    from landforge.polygon import _colour_kernels as ck
+    from landforge.polygon.rasterize import colour_map
+
+    rng = np.random.default_rng(5)
+    rows, cols, regions = 40, 56, 30
+    lut = rng.random((rows, cols, 3)).astype(np.float32)
+    cell_of = rng.integers(0, regions, (rows, cols)).astype(np.int32)
+    code_r = rng.integers(0, 15, regions).astype(np.uint8)
+    rgb_r = rng.random((regions, 3)).astype(np.float32)
+    lake_rgb = np.array([0.2, 0.4, 0.8], np.float32)
+    water = rng.random((rows, cols)) < 0.2
+    elev = (rng.random((rows, cols)) * 300 - 50).astype(np.float32)
+    river = np.clip(rng.random((rows, cols)) * 3 - 2, 0, 1).astype(np.float32)
+    river_rgb = np.array([0.24, 0.42, 0.72], np.float32)
+    out = [np.empty((rows, cols), np.float32) for _ in range(3)]
+    codes = np.empty((rows, cols), np.uint8)
+    ck.compose(
+        lut[..., 0].copy(), lut[..., 1].copy(), lut[..., 2].copy(), cell_of, code_r, rgb_r,
+        lake_rgb, water, elev, 25.0, 0.6, ck.light_vector(), river, True, river_rgb, *out, codes,
+    )  # fmt: skip
+    want_codes = code_r[cell_of].copy()
+    want_codes[water & (want_codes != 0)] = 1
+    assert np.array_equal(codes, want_codes)
+    rgb = lut.copy()
+    cell = np.where((want_codes == 1)[..., None], lake_rgb, rgb_r[cell_of])
+    rgb = np.where(np.isin(want_codes, [0, 1, 2])[..., None], cell, rgb)
+    relief = np.where(water, 0.0, np.maximum(elev, 0.0))
+    rgb = colour_map(rgb, relief, cell_size=25.0, strength=0.6)
+    rgb = np.clip(rgb + (river_rgb - rgb) * river[..., None], 0, 1)
+    np.testing.assert_allclose(np.stack(out, -1), rgb, atol=2e-6)

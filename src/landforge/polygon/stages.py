@@ -36,6 +36,7 @@ from landforge.core.mesh import DualMesh
 from landforge.core.registry import register_stage
 from landforge.core.stage import Context, Intent, LayerUse, Param, Stage
 from landforge.core.terrain import RasterDomain, Terrain
+from landforge.polygon import _colour_kernels as _ck
 from landforge.polygon._triangulate import Backend
 from landforge.polygon.elevation import Anchor, anchors_from_mask, elevation_t, polygon_elevation
 from landforge.polygon.map import ATTR, PolygonMap, polygon_map
@@ -43,7 +44,6 @@ from landforge.polygon.mesh import VertexMode, _spatial_order, build_mesh, lloyd
 from landforge.polygon.moisture import polygon_moisture
 from landforge.polygon.points import PointMethod, generate_points
 from landforge.polygon.rasterize import (
-    colour_map,
     rasterize_nearest,
     rasterize_regions,
     river_mask,
@@ -726,29 +726,40 @@ class PolygonRasterize(Stage):
         )
         y_local = np.broadcast_to((domain.y() - mesh.origin[1])[:, None], elev.shape)
         temp, prec = stage.climate(elev, np.clip(moist, 0.0, 1.0), y_local)
-        codes = pm["biome_r"][mesh.source_r][cell_of].astype(np.float32)
-        codes[water & (codes != BiomeCode.OCEAN)] = BiomeCode.LAKE
         if stage.smooth:
-            rgb = smoothed_lookup(stage.sigma).colour(temp, prec)
+            lut = smoothed_lookup(stage.sigma).colour_channels(temp, prec)
         else:
-            rgb = colour_of(classify(temp, prec))
-        # water and beach cells keep their own colour (sea, lake, sand)
-        special = np.isin(codes, [BiomeCode.OCEAN, BiomeCode.LAKE, BiomeCode.BEACH])
-        cell_rgb = pm["colour_r"][mesh.source_r][cell_of]
-        lake_rgb = colour_of(np.array([BiomeCode.LAKE]))[0]
-        cell_rgb = np.where((codes == BiomeCode.LAKE)[..., None], lake_rgb, cell_rgb)
-        rgb = np.where(special[..., None], cell_rgb, rgb)
-        if self.hillshade > 0:
-            relief = np.where(water, 0.0, np.maximum(elev, 0.0))
-            rgb = colour_map(rgb, relief, cell_size=domain.cell_size, strength=self.hillshade)
-        if mask is not None:
-            rgb = rgb + (RIVER_RGB - rgb) * mask[..., None]
-        rgb = np.clip(rgb, 0.0, 1.0).astype(np.float32)
+            lut = tuple(
+                np.ascontiguousarray(a) for a in np.moveaxis(colour_of(classify(temp, prec)), -1, 0)
+            )
+        src = mesh.source_r
+        shape = elev.shape
+        red, green, blue = (np.empty(shape, np.float32) for _ in range(3))
+        codes = np.empty(shape, np.uint8)
+        _ck.compose(
+            *(np.ascontiguousarray(a, dtype=np.float32) for a in lut),
+            np.ascontiguousarray(cell_of),
+            np.ascontiguousarray(pm["biome_r"][src], dtype=np.uint8),
+            np.ascontiguousarray(pm["colour_r"][src], dtype=np.float32),
+            colour_of(np.array([BiomeCode.LAKE]))[0].astype(np.float32),
+            np.ascontiguousarray(water),
+            np.ascontiguousarray(elev, dtype=np.float32),
+            domain.cell_size,
+            float(self.hillshade),
+            _ck.light_vector(),
+            mask if mask is not None else np.zeros((1, 1), np.float32),
+            mask is not None,
+            RIVER_RGB,
+            red,
+            green,
+            blue,
+            codes,
+        )
         return {
             "temperature": np.asarray(temp, np.float32),
             "precipitation": np.asarray(prec, np.float32),
-            "biome": codes,
-            "colour_red": np.ascontiguousarray(rgb[..., 0]),
-            "colour_green": np.ascontiguousarray(rgb[..., 1]),
-            "colour_blue": np.ascontiguousarray(rgb[..., 2]),
+            "biome": codes.astype(np.float32),
+            "colour_red": red,
+            "colour_green": green,
+            "colour_blue": blue,
         }
