@@ -628,96 +628,6 @@ def _weight(kind, d2, lam):
 
 
 @njit(cache=True, error_model="numpy")
-def splat(h, acc, bmax, mask, use_mask, cell, x0, y0, lam, kind, vol, sign):
-    """Add ``sign * vol`` m³ around ``(x0, y0)`` with the kernel of radius ``lam``.
-
-    The weights over the in-grid nodes within ``lam`` are normalised to sum 1 (so the
-    part of a kernel outside the grid is redistributed over the rest); a kernel under
-    one cell, or covering no node, uses the bilinear weights of the 4 surrounding nodes.
-    Each node's share is multiplied by ``mask`` (if used) and also added to ``acc``.
-    Returns the volume applied; a deposit raises the max-height blocks it touched.
-    """
-    applied, top, r0, r1, c0, c1 = splat_core(
-        h, acc, True, mask, use_mask, cell, x0, y0, lam, kind, vol, sign
-    )
-    if sign > 0.0 and applied > 0.0:
-        _bump_max(bmax, r0, r1, c0, c1, top)
-    return applied
-
-
-@njit(cache=True, error_model="numpy")
-def splat_core(h, acc, use_acc, mask, use_mask, cell, x0, y0, lam, kind, vol, sign):
-    """The node loops of :func:`splat`: returns ``(volume, top, r0, r1, c0, c1)``, the
-    highest node it left and the node rectangle it wrote (``acc`` only if ``use_acc``)."""
-    rows, cols = h.shape
-    inv = 1.0 / cell
-    area = cell * cell
-    r0 = max(math.ceil((y0 - lam) * inv), 0)
-    r1 = min(math.floor((y0 + lam) * inv), rows - 1)
-    c0 = max(math.ceil((x0 - lam) * inv), 0)
-    c1 = min(math.floor((x0 + lam) * inv), cols - 1)
-    total = 0.0
-    if lam >= cell:
-        for r in range(r0, r1 + 1):
-            dy = r * cell - y0
-            for c in range(c0, c1 + 1):
-                dx = c * cell - x0
-                total += _weight(kind, dx * dx + dy * dy, lam)
-    applied = 0.0
-    top = -np.inf
-    if total > 0.0:
-        scale = vol / (total * area)
-        for r in range(r0, r1 + 1):
-            dy = r * cell - y0
-            for c in range(c0, c1 + 1):
-                dx = c * cell - x0
-                dz = scale * _weight(kind, dx * dx + dy * dy, lam)
-                if use_mask:
-                    dz *= mask[r, c]
-                if use_acc:
-                    acc[r, c] += dz  # + 0.0 outside the kernel: no change
-                h[r, c] += sign * dz
-                applied += dz
-                top = max(top, h[r, c])
-        return applied * area, top, r0, r1, c0, c1
-    fx = min(max(x0 * inv, 0.0), cols - 1.0)
-    fy = min(max(y0 * inv, 0.0), rows - 1.0)
-    c = min(int(fx), cols - 2)
-    r = min(int(fy), rows - 2)
-    u = fx - c
-    v = fy - r
-    for j in range(4):
-        rr = r + j // 2
-        cc = c + j % 2
-        w = (u if j % 2 else 1.0 - u) * (v if j // 2 else 1.0 - v)
-        dz = vol * w / area
-        if use_mask:
-            dz *= mask[rr, cc]
-        if dz > 0.0:
-            if use_acc:
-                acc[rr, cc] += dz
-            h[rr, cc] += sign * dz
-            applied += dz
-            top = max(top, h[rr, cc])
-    return applied * area, top, r, r + 1, c, c + 1
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _bump_max(bmax, r0, r1, c0, c1, value):
-    """Raise every block holding a node of ``r0..r1`` x ``c0..c1`` to at least ``value``
-    (a conservative bound: the block maxima stay upper bounds of the surface)."""
-    nbr, nbc = bmax.shape
-    br0 = max(min((r0 - 1) // BLOCK, nbr - 1), 0)
-    br1 = min(r1 // BLOCK, nbr - 1)
-    bc0 = max(min((c0 - 1) // BLOCK, nbc - 1), 0)
-    bc1 = min(c1 // BLOCK, nbc - 1)
-    for br in range(br0, br1 + 1):
-        for bc in range(bc0, bc1 + 1):
-            if bmax[br, bc] < value:
-                bmax[br, bc] = value
-
-
-@njit(cache=True, error_model="numpy")
 def roll(h, cell, tan_a, x0, y0):
     """Steepest-descent walk over 8-neighbours from the node nearest ``(x0, y0)`` while
     the slope exceeds ``tan_a``; returns the new point (unchanged if it did not move)."""
@@ -755,56 +665,43 @@ def roll(h, cell, tan_a, x0, y0):
 
 
 @njit(cache=True, error_model="numpy")
-def deposit_batch(
-    h,
-    acc,
-    bmax,
-    mask,
-    use_mask,
-    ghard,
-    use_ghard,
-    cell,
-    status,
-    land_x,
-    land_y,
-    speed2,
-    mass,
-    radius,
-    volume,
-    phard,
-    kind,
-    erode,
-    coeff,
-    tan_a,
-    do_roll,
-):
-    """Phase 2: deposit (or erode) the landed particles of a batch in input order.
-
-    Returns the total volume applied (m³). Rolled landing points are written back."""
-    total = 0.0
-    inv = 1.0 / cell
-    for i in range(status.shape[0]):
+def deposit_settle(h, mask, use_mask, cell, status, land_x, land_y, radius, volume, kind,
+                   tan_a, applied, boxes):  # fmt: skip
+    """Phase 2 with settling: each landed particle of a batch, in particle order, rolls
+    down slopes steeper than ``tan_a`` over the surface the particles before it left, then
+    deposits with :func:`splat_rows`. Rolled landing points are written back. Returns
+    ``order`` and fills ``applied`` and ``boxes`` by position, as :func:`deposit_strips`,
+    for :func:`finish_strips`."""
+    n = status.shape[0]
+    order = np.full(n, -1, np.int64)
+    lam_max = 0.0
+    for i in range(n):
+        applied[i] = 0.0
+        if status[i] == LANDED:
+            lam_max = max(lam_max, radius[i])
+    nscratch = int(2.0 * lam_max / cell) + 3
+    lo = np.empty(nscratch, np.int64)
+    hi = np.empty(nscratch, np.int64)
+    aa = np.empty(nscratch, np.float64)
+    q = 0
+    for i in range(n):
         if status[i] != LANDED:
             continue
-        x0 = land_x[i]
-        y0 = land_y[i]
-        if erode:
-            hg = surface(ghard, inv, x0, y0) if use_ghard else 0.0
-            vol = coeff * 0.5 * mass[i] * speed2[i] * (1.0 - hg) * phard[i]
-            if vol > 0.0:
-                total += splat(
-                    h, acc, bmax, mask, use_mask, cell, x0, y0, radius[i], kind, vol, -1.0
-                )
-        else:
-            if do_roll:
-                x0, y0 = roll(h, cell, tan_a, x0, y0)
-                land_x[i] = x0
-                land_y[i] = y0
-            if volume[i] > 0.0:
-                total += splat(
-                    h, acc, bmax, mask, use_mask, cell, x0, y0, radius[i], kind, volume[i], 1.0
-                )
-    return total
+        order[q] = i
+        x0, y0 = roll(h, cell, tan_a, land_x[i], land_y[i])
+        land_x[i] = x0
+        land_y[i] = y0
+        if volume[i] > 0.0:
+            got, r0, r1, c0, c1 = splat_rows(
+                h, mask, use_mask, cell, x0, y0, radius[i], kind, volume[i], 1.0, lo, hi, aa
+            )
+            applied[q] = got
+            boxes[q, 0] = r0
+            boxes[q, 1] = r1
+            boxes[q, 2] = c0
+            boxes[q, 3] = c1
+        q += 1
+    return order
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -817,8 +714,13 @@ def _chord(x0, w, inv, cols):
 
 @njit(cache=True, error_model="numpy")
 def splat_rows(h, mask, use_mask, cell, x0, y0, lam, kind, vol, sign, lo, hi, aa):
-    """:func:`splat_core` without the ``acc`` grid and the running maximum, walking each
-    row only over its chord of the disk (the nodes outside weigh 0 for every kernel).
+    """Add ``sign * vol`` m³ around ``(x0, y0)`` with the kernel of radius ``lam``.
+
+    The weights over the in-grid nodes within ``lam`` are normalised to sum 1 (so the
+    part of a kernel outside the grid is redistributed over the rest); a kernel under
+    one cell, or covering no node, uses the bilinear weights of the 4 surrounding nodes.
+    Each node's share is multiplied by ``mask`` (if used). Each row is walked only over
+    its chord of the disk (the nodes outside weigh 0 for every kernel).
 
     The chords are found once (``lo``, ``hi``, ``aa``: scratch of at least
     ``2 lam / cell + 3`` entries) for both passes. The paraboloid's weight sum is exact

@@ -374,10 +374,8 @@ def simulate_particles(
 
     h = a.astype(np.float64)  # a copy: the input is never written
     h0 = a.astype(np.float64)
-    # settling reads the surface as each particle rolls, so it runs in particle order and
-    # keeps its own deposit grid (relax moves it); otherwise strips run in parallel and the
-    # change is the difference to the start
-    acc = np.zeros_like(h) if do_roll else np.zeros((1, 1))
+    # settling reads the surface as each particle rolls, so it runs in particle order;
+    # otherwise strips run in parallel. Either way the change is the difference to the start
     bmax = _k.block_max(h)
     inv = 1.0 / cs
     status = np.empty(n, np.int64)
@@ -398,10 +396,9 @@ def simulate_particles(
             land_y[s], speed2[s],
         )  # fmt: skip
         if do_roll:
-            total += _k.deposit_batch(
-                h, acc, bmax, msk, mask is not None, ghard, ground_hardness is not None, cs,
-                status[s], land_x[s], land_y[s], speed2[s], pmass[s], prad[s], pvol[s],
-                phard[s], kernel_code, False, coeff, tan_a, True,
+            order = _k.deposit_settle(
+                h, msk, mask is not None, cs, status[s], land_x[s], land_y[s], prad[s],
+                pvol[s], kernel_code, tan_a, applied[:m], boxes[:m],
             )  # fmt: skip
         else:
             order = _k.deposit_strips(
@@ -409,12 +406,14 @@ def simulate_particles(
                 land_x[s], land_y[s], speed2[s], pmass[s], prad[s], pvol[s], phard[s],
                 kernel_code, erode, coeff, strip_rows, applied[:m], boxes[:m], groups,
             )  # fmt: skip
-            total += _k.finish_strips(h, bmax, order, applied[:m], boxes[:m], not erode)
+        total += _k.finish_strips(h, bmax, order, applied[:m], boxes[:m], not erode)
         if progress is not None:
             progress(min(n, b0 + nb) / n)
     if do_roll:
-        _k.relax(h, acc, cs, tan_a, MAX_RELAX_SWEEPS)
-        change = acc
+        # deposits only add, so h - h0 is what landed (>= 0, exactly 0 where nothing did);
+        # relax moves that material and keeps this grid up to date
+        change = h - h0
+        _k.relax(h, change, cs, tan_a, MAX_RELAX_SWEEPS)
     else:
         change = np.abs(h - h0)  # exact 0 where nothing landed
 
