@@ -388,10 +388,13 @@ def _field_for(p: ParamInfo) -> tuple[Any, Any]:
         # bounds apply to each item
         args = get_args(ann)
         item = args[0]
+        # items that are themselves tuples (polylines: tuples of points) come from TOML
+        # and JSON as lists, which strict mode refuses; their own items are validated
+        strict = get_origin(item) is not tuple
         item_ann = (
-            Annotated[item, Field(strict=True, **bounds)]
+            Annotated[item, Field(strict=strict, **bounds)]
             if bounds
-            else Annotated[item, Field(strict=True)]
+            else Annotated[item, Field(strict=strict)]
         )
         if len(args) == 2 and args[1] is Ellipsis:
             ann = tuple[item_ann, ...]  # type: ignore[valid-type]
