@@ -72,3 +72,23 @@ def test_bad_threshold(tmp_path, heights):
     np.save(p, heights)
     r = _run("analyze", str(p), "--cell-size", "10", "--threshold", "lots")
     assert r.exit_code == 2 and "--threshold" in r.output
+
+
+def test_sea_level_leaves_the_sea_out(tmp_path, heights):
+    """Cells below --sea-level are no-data: the valid fraction is the land's, and the
+    statistics equal those of the same map with the sea set to NaN by hand."""
+    p = tmp_path / "h.npy"
+    np.save(p, heights)
+    r = _run("analyze", str(p), "--cell-size", "10", "--sea-level", "0", "--json")
+    assert r.exit_code == 0, r.output
+    out = json.loads(r.output)["values"]
+    land = float((heights >= 0).mean())
+    assert 0.0 < land < 1.0
+    assert out["valid_fraction"] == pytest.approx(land)
+    q = tmp_path / "nan.npy"
+    np.save(q, np.where(heights < 0, np.nan, heights).astype(np.float32))
+    ref = json.loads(_run("analyze", str(q), "--cell-size", "10", "--json").output)["values"]
+    for key in ("hack_exponent", "concavity_chi", "depression_fraction"):
+        assert out[key] == ref[key]
+    r = _run("analyze", str(p), "--cell-size", "10", "--sea-level", "1e6")
+    assert r.exit_code == 2 and "--sea-level" in r.output

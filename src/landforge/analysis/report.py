@@ -263,6 +263,7 @@ def analyze(
     channel_threshold: float | None = None,
     routing: Routing | None = None,
     keep_curves: bool = True,
+    sea_level: float | None = None,
 ) -> Report:
     """Every geomorphometric statistic of a heightmap, with a realism verdict.
 
@@ -280,6 +281,10 @@ def analyze(
         Precomputed routing of ``elevation`` (default: :func:`~landforge.analysis.route`).
     keep_curves : bool
         Keep the arrays behind the numbers in ``report.curves`` (needed for plots).
+    sea_level : float, optional
+        Cells below this height are sea: no-data, so the coast is the outlet of the
+        drainage and the sea floor counts in no statistic (as the ocean of an island DEM).
+        Default: every cell is land.
 
     Returns
     -------
@@ -302,6 +307,12 @@ def analyze(
     z = np.asarray(elevation, dtype=np.float32)
     if z.ndim != 2 or min(z.shape) < 3:
         raise ShapeError(f"a heightmap must be a 2-D array of at least 3x3, got shape {z.shape}")
+    if sea_level is not None:
+        if not math.isfinite(float(sea_level)):
+            raise ParameterError(f"sea_level {sea_level!r} must be a finite height (metres)")
+        z = np.where(z < np.float32(sea_level), np.float32(np.nan), z)
+        if routing is not None:
+            raise ParameterError("give either routing or sea_level: the sea changes the routing")
     cs = float(cell_size)
     if not (math.isfinite(cs) and cs > 0):
         raise ParameterError(f"cell_size {cell_size!r} must be a finite number > 0 (metres)")

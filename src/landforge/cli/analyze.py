@@ -61,6 +61,11 @@ def parse_threshold(text: str, *, cell_size: float, n_valid: int) -> float:
     help="Channel threshold: m² (5e5), cells (200c) or % of area (0.5%); "
     "default 0.1% of the area, at least 10 cells.",
 )
+@click.option(
+    "--sea-level",
+    type=float,
+    help="Cells below this height (m) are sea: no-data, the coast drains into it.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Machine-readable output.")
 @click.option("--plot", "plot_path", type=click.Path(dir_okay=False), help="Write a PNG figure.")
 @click.option(
@@ -75,6 +80,7 @@ def command(
     path: str,
     cell_size: float | None,
     threshold: str | None,
+    sea_level: float | None,
     as_json: bool,
     plot_path: str | None,
     hist_prefix: str | None,
@@ -87,6 +93,7 @@ def command(
     Prints each statistic beside its literature range and a realism verdict. With
     --histogram it also writes the height histogram (a probability density), in metres
     over the map's range, or over --range MIN MAX, or normalised to [0, 1] with --unit.
+    --sea-level Z leaves the cells below Z out (an island's sea), so its coast drains.
     """
     import numpy as np
 
@@ -115,15 +122,28 @@ def command(
         raise ParameterError(
             f"value {cell_size} is not allowed; expected metres > 0", key="--cell-size"
         )
+    if sea_level is not None and not math.isfinite(sea_level):
+        raise ParameterError(
+            f"value {sea_level} is not allowed; expected metres", key="--sea-level"
+        )
+    land = np.isfinite(z) if sea_level is None else np.isfinite(z) & (z >= sea_level)
+    if not land.any():
+        raise click.UsageError(f"no cell of '{file}' lies at or above --sea-level {sea_level:g}")
     thr = None
     if threshold is not None:
-        thr = parse_threshold(threshold, cell_size=cell_size, n_valid=int(np.isfinite(z).sum()))
+        thr = parse_threshold(threshold, cell_size=cell_size, n_valid=int(land.sum()))
     hist = hist_files = None
     if hist_targets is not None:
         from landforge.analysis.histogram import height_histogram
 
         hist = height_histogram(z, bins=bins, range=fixed_range, normalise=normalise)  # type: ignore[arg-type]
-    report = analyze(z, cell_size=cell_size, channel_threshold=thr, keep_curves=bool(plot_path))
+    report = analyze(
+        z,
+        cell_size=cell_size,
+        channel_threshold=thr,
+        keep_curves=bool(plot_path),
+        sea_level=sea_level,
+    )
     if plot_path:
         plot_report(report, plot_path)
     if hist is not None and hist_targets is not None:
