@@ -344,10 +344,16 @@ def test_callable_slope_is_sampled_at_crests():
     def slope(p):
         return 0.25 * np.clip(np.hypot(p[:, 0], p[:, 1]) / 8000.0, 0.0, 1.0)
 
-    seg = segment(net, ring, terrain_slope=slope)
+    seg = segment(net, ring, terrain_slope=slope, coast_limited=False)
     d = np.hypot(*(seg.crest_xy - net.xy[seg.crest_nodes[:, 0]]).T)
     expect = net.z[seg.crest_nodes].max(axis=1) + slope(seg.crest_xy) * d
     np.testing.assert_allclose(seg.crest_z, expect, rtol=1e-12)
+    # by default the rise is limited by the distance to the coast
+    lim = segment(net, ring, terrain_slope=slope)
+    coast = shapely.distance(shapely.LinearRing(ring), shapely.points(lim.crest_xy))
+    expect = net.z[lim.crest_nodes].max(axis=1) + slope(lim.crest_xy) * np.minimum(d, coast)
+    np.testing.assert_allclose(lim.crest_z, expect, rtol=1e-9)
+    assert np.any(coast < d)  # the limit binds somewhere near the shore
 
 
 def test_concave_domain_multipart_cells():

@@ -90,7 +90,8 @@ class Segmentation:
         Crest points: the Voronoi vertices (Delaunay circumcentres) strictly inside the
         domain. Vertices shared by more than three nodes (co-circular nodes) appear once.
     crest_z : ndarray, shape (t,), float64
-        ``max(a_z, b_z, c_z) + λ(q) d``, ``d`` the circumradius.
+        ``max(a_z, b_z, c_z) + λ(q) d``, ``d`` the circumradius (or the distance to the
+        contour where that is smaller, see ``coast_limited``).
     crest_nodes : ndarray, shape (t, 3), int64
         The three nodes ``a, b, c`` of each crest point (for a vertex shared by more nodes,
         the triangle holding the highest one).
@@ -338,6 +339,7 @@ def segment(
     *,
     terrain_slope: Callable[[NDArray[np.float64]], NDArray[np.floating]] | float = 0.1,
     coast_elevation: float = 0.0,
+    coast_limited: bool = True,
 ) -> Segmentation:
     """Cut the domain into the river cells of ``network`` and derive watersheds and crests.
 
@@ -353,6 +355,10 @@ def segment(
         returning ``(t,)`` values; sampled at the crest points, each in ``[0, 0.25]``.
     coast_elevation : float, default 0.0
         Elevation of the ridge ends where the contour cuts a ridge, metres.
+    coast_limited : bool, default True
+        Take ``d`` in the crest formula as the smaller of the circumradius and the crest's
+        distance to the contour, so crests near the shore stay low (the paper's ``λ d``
+        with the circumradius alone when False).
 
     Returns
     -------
@@ -442,7 +448,13 @@ def segment(
     crest_xy = vert_xy[is_crest]
     crest_nodes = vert_nodes[is_crest]
     lam = _slope_at(terrain_slope, crest_xy)
-    crest_z = z[crest_nodes].max(axis=1) + lam * vert_d[is_crest]
+    rise_d = vert_d[is_crest]
+    if coast_limited and crest_xy.shape[0]:
+        # a crest rises no more above its nodes than the terrain slope allows from the
+        # coast: near the shore the circumradius of the hull's wide triangles (kilometres
+        # across the node-free band along the coast) would otherwise make knobs and cliffs
+        rise_d = np.minimum(rise_d, distance_to_ring(np.ascontiguousarray(crest_xy), ring_xy))
+    crest_z = z[crest_nodes].max(axis=1) + lam * rise_d
 
     # --- ridges: Voronoi edges between non parent-child pairs, clipped, not crossed ------
     ea, eb = edge_nodes[:, 0], edge_nodes[:, 1]
