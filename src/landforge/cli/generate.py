@@ -87,8 +87,9 @@ def _timings_table(timings: list[dict[str, object]]) -> Table:
     "formats",
     default=None,
     help=f"Comma-separated outputs: png16, r16, tiff, npz, preview, geojson, colormap, "
-    f"rivermask, cells, svg. Default: {DEFAULT_FORMATS}, plus colormap and rivermask when "
-    "the recipe writes colour and river_mask layers.",
+    f"rivermask, cells, svg, watersheds, rivertree. Default: {DEFAULT_FORMATS}, plus colormap "
+    "and rivermask when the recipe writes colour and river_mask layers, and geojson, "
+    "watersheds and rivertree after rivernet steps.",
 )
 @click.option(
     "--layer",
@@ -148,6 +149,11 @@ def command(
             fmt.append("colormap")
         if "river_mask" in terrain:
             fmt.append("rivermask")
+        model = terrain.attrs.get("rivernet")
+        if model is not None and getattr(model, "paths", None) is not None:
+            fmt += ["geojson", "watersheds"]
+        if model is not None and getattr(model, "tree", None) is not None:
+            fmt.append("rivertree")
     recipe_text = dump_recipe(resolved)
     staging = Path(tempfile.mkdtemp(prefix=".landforge-tmp-", dir=folder))
     try:

@@ -38,6 +38,7 @@ _BUILTIN_MODULES = (
     "landforge.particles.stages",
     "landforge.biomes.stages",
     "landforge.polygon.stages",
+    "landforge.rivernet.stages",
 )
 
 

@@ -1307,7 +1307,21 @@ def _polygon_rivers(terrain: Terrain) -> tuple[Any, ...]:
     return xy0 + shift, xy1 + shift, width, flow
 
 
+def _rivernet(terrain: Terrain, what: str) -> Any:
+    model = terrain.attrs.get("rivernet")
+    if model is None or model.paths is None:
+        raise LayerError(f"{what} needs a classified river network: run rivernet.classify first")
+    return model
+
+
 def _export_geojson(path: Path, terrain: Terrain, layer: str, recipe_text: str | None) -> None:
+    if terrain.attrs.get("rivernet") is not None and terrain.attrs["rivernet"].paths is not None:
+        from landforge.rivernet.vector import network_geojson
+        from landforge.rivernet.vector import write_geojson as write_rivernet
+
+        model = _rivernet(terrain, "the geojson export")
+        write_rivernet(path, network_geojson(model.network, model.paths))
+        return
     if "polygon" in terrain.attrs and terrain.attrs["polygon"].rivers is not None:
         from landforge.polygon.vector import rivers_geojson
         from landforge.polygon.vector import write_geojson as write_collection
@@ -1318,6 +1332,23 @@ def _export_geojson(path: Path, terrain: Terrain, layer: str, recipe_text: str |
     from landforge.hydrology.vectors import terrain_river_polylines, write_geojson
 
     write_geojson(path, terrain_river_polylines(terrain))
+
+
+def _export_watersheds(path: Path, terrain: Terrain, layer: str, recipe_text: str | None) -> None:
+    from landforge.rivernet.vector import watersheds_geojson
+    from landforge.rivernet.vector import write_geojson as write_rivernet
+
+    model = _rivernet(terrain, "the watersheds export")
+    write_rivernet(path, watersheds_geojson(model.network, model.segmentation))
+
+
+def _export_rivertree(path: Path, terrain: Terrain, layer: str, recipe_text: str | None) -> None:
+    from landforge.rivernet.tree import save_tree
+
+    model = terrain.attrs.get("rivernet")
+    if model is None or model.tree is None:
+        raise LayerError("the rivertree export needs a construction tree: run rivernet.build first")
+    save_tree(model.tree, path)
 
 
 def _cell_properties(pm: Any) -> dict[str, NDArray[Any]]:
@@ -1420,8 +1451,8 @@ FORMATS: dict[str, ExportFormat] = {
             "geojson",
             "rivers.geojson",
             _export_geojson,
-            "river network polylines with order, discharge and width (needs hydrology.rivers "
-            "or polygon.rivers)",
+            "river network polylines with order, discharge and width (needs hydrology.rivers, "
+            "polygon.rivers or rivernet.classify)",
         ),
         ExportFormat(
             "colormap",
@@ -1440,6 +1471,18 @@ FORMATS: dict[str, ExportFormat] = {
             "cells.geojson",
             _export_cells,
             "polygon-map cells with elevation, moisture and biome (needs the polygon.* stages)",
+        ),
+        ExportFormat(
+            "watersheds",
+            "watersheds.geojson",
+            _export_watersheds,
+            "watershed polygons with area and mouth flow (needs rivernet.classify)",
+        ),
+        ExportFormat(
+            "rivertree",
+            "terrain.lftree",
+            _export_rivertree,
+            "the hydrology-first construction tree, to evaluate anywhere later (rivernet.build)",
         ),
         ExportFormat(
             "svg", "map.svg", _export_svg, "SVG map of the polygon cells and rivers (polygon.*)"
