@@ -345,7 +345,16 @@ def test_read_info_npz_and_tiff(tmp_path, terrain):
 
 
 # the others need rivers, colour layers or a polygon map (tests/cli/test_polygon_errors.py)
-NEEDS_MORE = {"geojson", "colormap", "rivermask", "cells", "svg", "watersheds", "rivertree"}
+NEEDS_MORE = {
+    "geojson",
+    "colormap",
+    "rivermask",
+    "cells",
+    "svg",
+    "watersheds",
+    "rivertree",
+    "riverplot",
+}
 HEIGHTMAP_FORMATS = [f for f in hm.FORMATS if f not in NEEDS_MORE]
 
 

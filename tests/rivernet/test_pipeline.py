@@ -208,11 +208,12 @@ def test_cli_bad_contour_is_one_line_and_exit_2(tmp_path) -> None:
 def test_geojson_rivers_and_watersheds(terrain: Terrain, tmp_path) -> None:
     from landforge.io import export
 
-    written = export(terrain, tmp_path, ["geojson", "watersheds"])
+    written = export(terrain, tmp_path, ["geojson", "watersheds", "riverplot"])
+    assert (tmp_path / "river_network.png").stat().st_size > 10_000
     rivers = json.loads((tmp_path / "rivers.geojson").read_text())
     feats = rivers["features"]
     model = terrain.attrs["rivernet"]
-    assert len(feats) == model.paths.n_polylines and len(written) == 2
+    assert len(feats) == model.paths.n_polylines and len(written) == 3
     props = feats[0]["properties"]
     assert {"order", "flow", "rosgen", "width"} <= set(props)
     assert all(f["properties"]["z_start"] > f["properties"]["z_end"] for f in feats)

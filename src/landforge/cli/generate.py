@@ -87,9 +87,9 @@ def _timings_table(timings: list[dict[str, object]]) -> Table:
     "formats",
     default=None,
     help=f"Comma-separated outputs: png16, r16, tiff, npz, preview, geojson, colormap, "
-    f"rivermask, cells, svg, watersheds, rivertree. Default: {DEFAULT_FORMATS}, plus colormap "
-    "and rivermask when the recipe writes colour and river_mask layers, and geojson, "
-    "watersheds and rivertree after rivernet steps.",
+    "rivermask, cells, svg, watersheds, rivertree, riverplot. "
+    f"Default: {DEFAULT_FORMATS}, plus colormap and rivermask when the recipe writes colour "
+    "and river_mask layers, and geojson, watersheds and rivertree after rivernet steps.",
 )
 @click.option(
     "--layer",

@@ -1351,6 +1351,34 @@ def _export_rivertree(path: Path, terrain: Terrain, layer: str, recipe_text: str
     save_tree(model.tree, path)
 
 
+def _export_riverplot(path: Path, terrain: Terrain, layer: str, recipe_text: str | None) -> None:
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        raise LayerError(
+            "the riverplot export needs matplotlib: pip install 'landforge[plot]'"
+        ) from None
+    from landforge.rivernet.vector import plot_network
+
+    model = _rivernet(terrain, "the riverplot export")
+    fig, ax = plt.subplots(figsize=(8, 8))
+    plot_network(
+        model.network,
+        paths=model.paths,
+        seg=model.segmentation,
+        contour=model.contour.vertices,
+        ax=ax,
+        title=f"river network by Horton-Strahler order ({model.network.n} nodes)",
+    )
+    fig.tight_layout()
+    with atomic_open(path) as fh:
+        fig.savefig(fh, format="png", dpi=100)
+    plt.close(fig)
+
+
 def _cell_properties(pm: Any) -> dict[str, NDArray[Any]]:
     props: dict[str, NDArray[Any]] = {}
     for name in ("elevation_r", "moisture_r", "temperature_r", "precipitation_r", "biome_r"):
@@ -1483,6 +1511,13 @@ FORMATS: dict[str, ExportFormat] = {
             "terrain.lftree",
             _export_rivertree,
             "the hydrology-first construction tree, to evaluate anywhere later (rivernet.build)",
+        ),
+        ExportFormat(
+            "riverplot",
+            "river_network.png",
+            _export_riverplot,
+            "picture of the river network by Horton-Strahler order over the watersheds "
+            "(rivernet.classify; needs matplotlib)",
         ),
         ExportFormat(
             "svg", "map.svg", _export_svg, "SVG map of the polygon cells and rivers (polygon.*)"
