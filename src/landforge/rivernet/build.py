@@ -74,6 +74,14 @@ class BuildParams:
         the type's entrenchment (wide floodplains for C, D, E; narrow for A, F, G).
     min_bank : float
         Least support of a river primitive beyond its banks, m.
+    river_anchors : bool
+        Also place terrain primitives on the rivers, at the river's level, so the blend's
+        valley floors meet the rivers.
+    valley : float
+        Least support of a river primitive beyond its banks as a fraction of the terrain
+        primitives' radius: the blend of terrain primitives rounds a valley's floor over
+        about their radius, so a river that reaches less far than that cuts a slot (or
+        raises a bank) into the blend instead of lying in its valley.
     """
 
     samples_per_cell: float = 50.0
@@ -87,6 +95,8 @@ class BuildParams:
     sea_band: float = 4000.0
     floodplain: float = 2.0
     min_bank: float = 40.0
+    valley: float = 0.0
+    river_anchors: bool = True
 
     def __post_init__(self) -> None:
         checks = (
@@ -100,6 +110,7 @@ class BuildParams:
             ("sea_band", self.sea_band, 0.0, 1e7),
             ("floodplain", self.floodplain, 0.0, 100.0),
             ("min_bank", self.min_bank, 0.0, 1e4),
+            ("valley", self.valley, 0.0, 4.0),
         )
         for name, v, lo, hi in checks:
             if not (math.isfinite(v) and lo <= v <= hi):
@@ -153,6 +164,33 @@ def _profile(
     t = da / np.maximum(da + db, 1e-9)
     cz = az + (bz - az) * t**shape
     return cz, bz - az, t
+
+
+def _river_anchors(
+    a: NDArray[np.float64],
+    b: NDArray[np.float64],
+    za: NDArray[np.float64],
+    zb: NDArray[np.float64],
+    spacing: float,
+    contour: Contour,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Points on the river segments about ``spacing`` apart (one per cell of a lattice of
+    that size), inland, with the river's elevation and its downstream gradient as the
+    tangent plane (level across the river)."""
+    xy, z = densify(a, b, za, zb, spacing / 4.0)
+    length = np.hypot(*(b - a).T)
+    k = np.maximum(1, np.ceil(length / (spacing / 4.0)).astype(np.int64))
+    seg = np.repeat(np.arange(a.shape[0]), k + 1)
+    cell = np.floor(xy / (0.8 * spacing)).astype(np.int64)
+    key = cell[:, 0] * 2_000_003 + cell[:, 1]
+    _, first = np.unique(key, return_index=True)
+    first = np.sort(first)
+    first = first[contour.signed_distance(xy[first]) > 0.5 * spacing]
+    ab = (b - a)[seg[first]]
+    ln = np.maximum(length[seg[first]], 1e-9)
+    slope = (zb - za)[seg[first]] / ln  # along the segment (negative downstream)
+    grad = ab / ln[:, None] * slope[:, None]
+    return xy[first], z[first], grad
 
 
 def build_tree(
@@ -217,6 +255,15 @@ def build_tree(
     ridge = (cKDTree(np.concatenate([gxy, cxy])), np.concatenate([gz, cz]))
 
     lp = pts[land]
+    # primitives on the rivers themselves pin the blend to the river's level: without them
+    # the blend rounds every valley's floor over the primitives' radius and the river
+    # primitive cuts a slot into it
+    if p.river_anchors and a_xy.shape[0]:
+        axy, az, agrad = _river_anchors(a_xy, b_xy, za, zb, spacing, contour)
+        near, _ = cKDTree(axy).query(lp, distance_upper_bound=0.5 * spacing, workers=-1)
+        lp = lp[~np.isfinite(near)]
+    else:
+        axy, az, agrad = np.zeros((0, 2)), np.zeros(0), np.zeros((0, 2))
     h, relief, t = _profile(lp, river, ridge, p.hillslope_shape)
     # the tangent plane: central differences of the same profile, a quarter spacing apart
     e = spacing / 4.0
@@ -247,14 +294,17 @@ def build_tree(
     sgrad = np.stack([gsx, gsy], axis=1) * p.sea_slope
     sgrad[deep] = 0.0
 
-    centers = np.concatenate([lp, sp])
+    centers = np.concatenate([lp, axy, sp])
     radius = np.full(centers.shape[0], p.radius_factor * spacing)
+    height = np.concatenate([h, az, sz])
+    gradient = np.concatenate([grad, agrad, sgrad])
+    roughness = np.concatenate([rough, np.zeros(axy.shape[0] + sp.shape[0])])
     terrain = TerrainPrimitives(
         center=centers,
         radius=radius,
-        height=np.concatenate([h, sz]),
-        gradient=np.concatenate([grad, sgrad]),
-        roughness=np.concatenate([rough, np.zeros(sp.shape[0])]),
+        height=height,
+        gradient=gradient,
+        roughness=roughness,
     )
 
     # a river ends at the coast: segments wholly at sea (the tips of delta distributaries)
@@ -266,6 +316,7 @@ def build_tree(
     width = 2.0 * hw
     ent = np.array([type_geometry(RosgenType(int(k))).entrenchment for k in range(9)])
     bank = np.maximum(p.min_bank, p.floodplain * width * ent[kind])
+    bank = np.maximum(bank, p.valley * p.radius_factor * spacing)
     rivers = RiverPrimitives(
         a=a_xy,
         b=b_xy,

@@ -471,6 +471,10 @@ class RiverNetBuild(Stage):
     min_bank: Annotated[float, Param("Least river support beyond the banks.", unit="m", ge=0)] = (
         40.0
     )
+    valley: Annotated[
+        float,
+        Param("Least river support beyond the banks, fraction of the terrain radius.", ge=0, le=4),
+    ] = 0.0
     tree_file: Annotated[str, Param("Also write the tree to this file.")] = ""
 
     uses = ()
@@ -485,7 +489,7 @@ class RiverNetBuild(Stage):
             hillslope_shape=self.hillslope_shape, roughness=self.roughness,
             noise_wavelength=self.noise_wavelength, noise_octaves=self.noise_octaves,
             sea_depth=self.sea_depth, sea_slope=self.sea_slope, floodplain=self.floodplain,
-            min_bank=self.min_bank,
+            min_bank=self.min_bank, valley=self.valley,
         )  # fmt: skip
         assert model.segmentation is not None and model.paths is not None
         tree = build_tree(
