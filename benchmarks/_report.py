@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import math
+import time
+from collections.abc import Callable
+from typing import Any
 
 
 def fmt(x: float) -> str:
@@ -36,3 +39,19 @@ def print_table(head: tuple[str, ...], rows: list[tuple[str, ...]], align: str =
 def one_line(exc: BaseException) -> str:
     """An exception as one short line: its type and the first line of its message."""
     return f"{type(exc).__name__}: {exc}".splitlines()[0][:100]
+
+
+def best(f: Callable[[], Any], repeat: int) -> tuple[float, Any]:
+    """Best wall time of ``repeat`` calls (one untimed warm-up first) and the last result."""
+    out = f()
+    t_best = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = f()
+        t_best = min(t_best, time.perf_counter() - t0)
+    return t_best, out
+
+
+def met(ok: bool) -> str:
+    """ "met" or "NOT met"."""
+    return "met" if ok else "NOT met"

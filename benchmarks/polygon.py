@@ -37,13 +37,12 @@ import argparse
 import os
 import sys
 import time
-from collections.abc import Callable
 from dataclasses import replace
 
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(__file__))
-from _report import fmt, one_line, print_table
+from _report import best, fmt, met, one_line, print_table
 from landforge.core import Context, RasterDomain, Terrain
 from landforge.polygon._delaunay import delaunay
 from landforge.polygon._triangulate import triangulate_qhull
@@ -62,21 +61,6 @@ TARGETS = {100_000: 0.5, 1_000_000: 8.0}
 RERUN_TARGET_S = 0.15
 RASTER_TARGET_S = 2.0
 PUBLISHED_S = {10_000: 1.2, 50_000: 6.8, 100_000: 15.0}
-
-
-def best(f: Callable[[], object], repeat: int) -> tuple[float, object]:
-    """Best wall time of ``repeat`` calls (one untimed warm-up first) and the last result."""
-    out = f()
-    t_best = float("inf")
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = f()
-        t_best = min(t_best, time.perf_counter() - t0)
-    return t_best, out
-
-
-def met(ok: bool) -> str:
-    return "met" if ok else "NOT met"
 
 
 def stages() -> list:

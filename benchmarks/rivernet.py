@@ -35,15 +35,13 @@ import math
 import os
 import sys
 import tempfile
-import time
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(__file__))
-from _report import fmt, print_table
+from _report import best, fmt, met, print_table
 from landforge.core import Context, RasterDomain, Terrain
 from landforge.rivernet.build import BuildParams, build_tree
 from landforge.rivernet.cells import segment
@@ -57,21 +55,6 @@ from landforge.rivernet.tree import evaluate_grid, primitive_counts, save_tree
 TARGET_BUILD_S = 3.0
 TARGET_S = {1024: 0.5, 4096: 6.0}
 PAPER_KB_PER_KM2 = 1.5
-
-
-def best(f: Callable[[], Any], repeat: int) -> tuple[float, Any]:
-    """Best wall time of ``repeat`` calls (one untimed warm-up first) and the last result."""
-    out = f()
-    t_best = float("inf")
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = f()
-        t_best = min(t_best, time.perf_counter() - t0)
-    return t_best, out
-
-
-def met(ok: bool) -> str:
-    return "met" if ok else "NOT met"
 
 
 def main() -> None:
