@@ -17,7 +17,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from landforge.core.errors import LayerError
+from landforge.core.errors import LayerError, RecipeError
 from landforge.core.stage import Context
 from landforge.core.terrain import Terrain
 from landforge.recipe.model import Recipe
@@ -122,7 +122,14 @@ def apply_step(rs: ResolvedStep, terrain: Terrain, ctx: Context) -> Terrain:
     renamed = {src: terrain[dst] for src, dst in rs.reads.items() if dst in terrain}
     if renamed:
         view = terrain.with_layers(**renamed)
-    result = stage.apply(view, ctx)
+    try:
+        result = stage.apply(view, ctx)
+    except RecipeError as exc:
+        # a value only checkable while the step runs (a slope map's range, a layer's
+        # values): name the step, as recipe validation does for everything else
+        if exc.step is not None:
+            raise
+        raise type(exc)(exc.detail, step=rs.step.id, key=exc.key) from None
     if not isinstance(result, Terrain):
         raise TypeError(f"stage {stage.id} returned {type(result).__name__}, not Terrain")
     if result.domain != terrain.domain:
