@@ -191,6 +191,32 @@ def test_terrain_slope_outside_its_range_is_refused() -> None:
         run(Recipe(seed=3, domain=r.domain, steps=tuple(steps)))
 
 
+@pytest.mark.parametrize(
+    ("preset", "override", "expect"),
+    [
+        ("river-island", "grow.pc=0.5", "pc + ps + pa must be 1"),
+        ("river-island", "classify.terrain_slope={value=0.4}",
+         "step 'classify' key 'terrain_slope': terrain_slope 0.4 is outside [0, 0.25]"),
+        ("river-valley", "grow.mouths=[[15000.0,2000.0]]", "mouths must lie on it"),
+        ("river-valley",
+         "grow.sketches=[[[15360.0,-600.0],[15000.0,9000.0],[40000.0,12000.0]]]",
+         "sketched river 0 leaves the domain"),
+        ("river-valley", "grow.contour=[[0.0,0.0],[1000.0,0.0],[1000.0,1000.0]]",
+         "contour is open"),
+        ("river-valley",
+         "grow.contour=[[0.0,0.0],[9000.0,9000.0],[9000.0,0.0],[0.0,9000.0],[0.0,0.0]]",
+         "contour intersects itself"),
+    ],
+)  # fmt: skip
+def test_cli_bad_input_one_line_exit_2_no_files(preset, override, expect, tmp_path) -> None:
+    out = tmp_path / "out"
+    res = CliRunner().invoke(cli, ["generate", "-p", preset, "--set", override, "-o", str(out)])
+    assert res.exit_code == 2, res.output
+    lines = res.output.strip().splitlines()
+    assert len(lines) == 1 and expect in lines[0] and "Traceback" not in res.output
+    assert not out.exists() or not any(out.iterdir())
+
+
 def test_cli_bad_contour_is_one_line_and_exit_2(tmp_path) -> None:
     recipe = tmp_path / "r.toml"
     recipe.write_text(

@@ -94,8 +94,17 @@ class SlopeMap:
     hi: Finite = 0.05
     wavelength: Annotated[float, Field(gt=0, allow_inf_nan=False)] = 8000.0
 
-    def field(self, terrain: Terrain, seed: int, name: str, bounds: tuple[float, float]) -> Any:
-        """The :class:`ScalarField`, checked against ``bounds`` (the allowed range)."""
+    def field(
+        self,
+        terrain: Terrain,
+        seed: int,
+        name: str,
+        bounds: tuple[float, float],
+        *,
+        lo_open: bool = False,
+    ) -> Any:
+        """The :class:`ScalarField`, checked against ``bounds`` (the allowed range; its
+        lower end excluded with ``lo_open``)."""
         lo_ok, hi_ok = bounds
         if self.layer:
             if self.layer not in terrain:
@@ -114,7 +123,7 @@ class SlopeMap:
             f = ScalarField.noise(self.lo, self.hi, wavelength=self.wavelength, seed=seed)
         else:
             f = ScalarField.constant(self.value)
-        f.validate(name, lo_ok, hi_ok, domain_extent(terrain.domain))
+        f.validate(name, lo_ok, hi_ok, domain_extent(terrain.domain), lo_open=lo_open)
         return f
 
 
@@ -297,7 +306,9 @@ class RiverNetGrow(Stage):
             prio = rng.integers(min(2, self.max_priority), self.max_priority + 1, mouths.shape[0])
         s, _ = contour.project(mouths) if mouths.size else (np.zeros(0), None)
         dirs = contour.normal_at(s) if mouths.size else np.zeros((0, 2))
-        slope = self.river_slope.field(terrain, ctx.kernel_seed(), "river_slope", (1e-9, 1.0))
+        slope = self.river_slope.field(
+            terrain, ctx.kernel_seed(), "river_slope", (0.0, 1.0), lo_open=True
+        )
         params = GrowthParams(
             edge_length=self.edge_length, eta=self.eta or None, sigma=self.sigma or None,
             sigma_order_growth=self.sigma_order_growth, zeta=self.zeta, pc=self.pc, ps=self.ps,
