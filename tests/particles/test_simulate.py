@@ -266,6 +266,37 @@ def test_bit_identical_across_threads(mode):
     assert a.volume == b.volume
 
 
+def test_quadratic_runs_equal_node_by_node_splats():
+    """The plain paraboloid deposit adds per-row quadratics to difference arrays
+    (``deposit_chunks``); a mask of ones takes the node-by-node strip path instead: both
+    must give the same deposit, node for node, up to rounding, and the same landings."""
+    elev, kw = _workload()
+    runs = simulate_particles(elev, **kw)
+    nodes = simulate_particles(elev, mask=np.ones_like(elev), **kw)
+    assert runs.landed == nodes.landed > 100
+    # later batches land on surfaces that differ by rounding only
+    np.testing.assert_allclose(runs.land_x, nodes.land_x, rtol=1e-9, equal_nan=True)
+    scale = float(nodes.deposition.max())
+    np.testing.assert_allclose(runs.deposition, nodes.deposition, rtol=0, atol=1e-5 * scale)
+    assert runs.volume == pytest.approx(nodes.volume, rel=1e-12)
+
+
+def test_quadratic_runs_give_up_over_budget():
+    from landforge.particles import _kernels as k
+
+    h = np.zeros((64, 64))
+    n = 3
+    status = np.full(n, k.LANDED, np.int64)
+    xy = np.array([50.0, 300.0, 600.0])
+    args = (h, k.block_max(h), 10.0, status, xy, xy[::-1].copy(), np.full(n, 30.0),
+            np.ones(n), np.zeros(n), np.zeros((n, 4), np.int64))  # fmt: skip
+    assert k.deposit_chunks(*args, 10).size == 0
+    assert not h.any()  # nothing written when it gives up
+    order = k.deposit_chunks(*args, 10**7)
+    assert order.tolist() == [0, 1, 2]
+    assert h.sum() * 100.0 == pytest.approx(3.0, rel=1e-12)
+
+
 # ---------------------------------------------------------------- erosion
 
 

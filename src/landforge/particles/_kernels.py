@@ -693,8 +693,9 @@ def deposit_settle(h, mask, use_mask, cell, status, land_x, land_y, radius, volu
         land_y[i] = y0
         if volume[i] > 0.0:
             got, r0, r1, c0, c1 = splat_rows(
-                h, mask, use_mask, cell, x0, y0, radius[i], kind, volume[i], 1.0, lo, hi, aa
-            )
+                h, mask, use_mask, cell, x0, y0, radius[i], kind, volume[i], 1.0, lo, hi, aa,
+                h, 0, 0,
+            )  # fmt: skip
             applied[q] = got
             boxes[q, 0] = r0
             boxes[q, 1] = r1
@@ -713,8 +714,12 @@ def _chord(x0, w, inv, cols):
 
 
 @njit(cache=True, error_model="numpy")
-def splat_rows(h, mask, use_mask, cell, x0, y0, lam, kind, vol, sign, lo, hi, aa):
+def splat_rows(h, mask, use_mask, cell, x0, y0, lam, kind, vol, sign, lo, hi, aa, out, ro, co):
     """Add ``sign * vol`` m³ around ``(x0, y0)`` with the kernel of radius ``lam``.
+
+    Node ``(r, c)`` of the grid ``h`` (whose shape bounds the kernel; its values are not
+    read) is written at ``out[r - ro, c - co]``: ``out`` is ``h`` itself with offsets 0, or
+    a buffer over a window of it.
 
     The weights over the in-grid nodes within ``lam`` are normalised to sum 1 (so the
     part of a kernel outside the grid is redistributed over the rest); a kernel under
@@ -771,10 +776,12 @@ def splat_rows(h, mask, use_mask, cell, x0, y0, lam, kind, vol, sign, lo, hi, aa
             # the row loop free of a carried dependency
             for r in range(r0, r1 + 1):
                 k = r - r0
-                a2 = aa[k]
-                for c in range(lo[k], hi[k] + 1):
-                    dx = c * cell - x0
-                    h[r, c] += scale * (a2 - dx * dx)
+                b = scale * aa[k]
+                row = out[r - ro]
+                u = lo[k] * cell - x0
+                for c in range(lo[k] - co, hi[k] - co + 1):
+                    row[c] += b - scale * (u * u)
+                    u += cell
             return vol, r0, r1, bc0, bc1
         applied = 0.0
         for r in range(r0, r1 + 1):
@@ -785,7 +792,7 @@ def splat_rows(h, mask, use_mask, cell, x0, y0, lam, kind, vol, sign, lo, hi, aa
                 dz = scale * _weight(kind, dx * dx + dy * dy, lam)
                 if use_mask:
                     dz *= mask[r, c]
-                h[r, c] += dz
+                out[r - ro, c - co] += dz
                 applied += dz
         return sign * applied * area, r0, r1, bc0, bc1
     fx = min(max(x0 * inv, 0.0), cols - 1.0)
@@ -803,7 +810,7 @@ def splat_rows(h, mask, use_mask, cell, x0, y0, lam, kind, vol, sign, lo, hi, aa
         if use_mask:
             dz *= mask[rr, cc]
         if dz > 0.0:
-            h[rr, cc] += sign * dz
+            out[rr - ro, cc - co] += sign * dz
             applied += dz
     return applied * area, r, r + 1, c, c + 1
 
@@ -946,13 +953,191 @@ def deposit_strips(
                     if vol > 0.0:
                         got, r0, r1, c0, c1 = splat_rows(
                             h, mask, use_mask, cell, x0, y0, radius[i], kind, vol, sign, lo,
-                            hi, aa,
+                            hi, aa, h, 0, 0,
                         )  # fmt: skip
                         applied[q] = got  # by position q: each thread writes its own run
                         boxes[q, 0] = r0
                         boxes[q, 1] = r1
                         boxes[q, 2] = c0
                         boxes[q, 3] = c1
+    return order
+
+
+CHUNKS = 2
+"""Fixed number of particle runs of :func:`deposit_chunks` (not the thread count)."""
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _add_run(D, r, ua, ub, c0, c1, c2):
+    """Add ``c0 + c1 u + c2 u²`` over columns ``ua..ub`` of row ``r`` of the difference
+    arrays ``D`` (3, rows, cols + 1)."""
+    D[0, r, ua] += c0
+    D[0, r, ub + 1] -= c0
+    D[1, r, ua] += c1
+    D[1, r, ub + 1] -= c1
+    D[2, r, ua] += c2
+    D[2, r, ub + 1] -= c2
+
+
+@njit(cache=True, error_model="numpy", parallel=True)
+def deposit_chunks(h, bmax, cell, status, land_x, land_y, radius, volume, applied, boxes, budget):
+    """Phase 2 of a paraboloid deposit without settling or mask, when the batch lands in a
+    small area.
+
+    On a row, a paraboloid's share ``scale (a² - (u cell - X)²)`` is a quadratic in the
+    window column ``u``, so each particle adds, per row of its disk, three coefficients at
+    the ends of its chord to difference arrays over the batch's bounding window, O(1) per
+    row instead of a write per node. The landed particles, in particle order, are cut into
+    :data:`CHUNKS` runs of equal count, each with its own difference arrays (runs in
+    parallel); the runs' arrays are added in run order, summed along the rows and the
+    quadratics evaluated at every node of the window. The runs are fixed, so the result does
+    not depend on the number of threads. The weights are normalised exactly as in
+    :func:`splat_rows` (closed-form row sums over the in-grid nodes; the bilinear weights
+    of the 4 surrounding nodes for a kernel under one cell or covering no node).
+
+    Gives up (returns an empty ``order``, nothing written) when the difference arrays over
+    the window would exceed ``budget`` nodes. Otherwise returns ``order`` (the landed
+    particles in particle order, -1 past them), writes ``applied`` and ``boxes`` by
+    position as :func:`deposit_strips` does, and refreshes the max-height blocks ``bmax``
+    over the window itself (their exact maxima, as :func:`refresh_blocks` would).
+    """
+    rows, cols = h.shape
+    n = status.shape[0]
+    inv = 1.0 / cell
+    area = cell * cell
+    order = np.full(n, -1, np.int64)
+    m = 0
+    r_lo = rows
+    r_hi = -1
+    c_lo = cols
+    c_hi = -1
+    for i in range(n):
+        applied[i] = 0.0
+        if status[i] != LANDED:
+            continue
+        order[m] = i
+        m += 1
+        lam = max(radius[i], cell)  # a kernel under a cell writes its 4 bilinear nodes
+        r_lo = min(r_lo, max(int(math.floor((land_y[i] - lam) * inv)), 0))  # noqa: RUF046
+        r_hi = max(r_hi, min(int(math.ceil((land_y[i] + lam) * inv)), rows - 1))  # noqa: RUF046
+        c_lo = min(c_lo, max(int(math.floor((land_x[i] - lam) * inv)), 0))  # noqa: RUF046
+        c_hi = max(c_hi, min(int(math.ceil((land_x[i] + lam) * inv)), cols - 1))  # noqa: RUF046
+    if m == 0:
+        return order
+    wr = r_hi - r_lo + 1
+    wc = c_hi - c_lo + 1
+    if CHUNKS * 3 * wr * (wc + 1) > budget:
+        return order[:0]
+    lam_max = 0.0
+    for q in range(m):
+        lam_max = max(lam_max, radius[order[q]])
+    nscratch = int(2.0 * lam_max * inv) + 3
+    D = np.zeros((CHUNKS, 3, wr, wc + 1), np.float64)
+    for g in prange(CHUNKS):
+        Dg = D[g]
+        lo = np.empty(nscratch, np.int64)
+        hi = np.empty(nscratch, np.int64)
+        aa = np.empty(nscratch, np.float64)
+        for q in range(g * m // CHUNKS, (g + 1) * m // CHUNKS):
+            i = order[q]
+            vol = volume[i]
+            if not vol > 0.0:
+                continue
+            x0 = land_x[i]
+            y0 = land_y[i]
+            lam = radius[i]
+            l2 = lam * lam
+            r0 = max(math.ceil((y0 - lam) * inv), 0)
+            r1 = min(math.floor((y0 + lam) * inv), rows - 1)
+            total = 0.0
+            if lam >= cell:
+                for r in range(r0, r1 + 1):
+                    k = r - r0
+                    dy = r * cell - y0
+                    a2 = l2 - dy * dy
+                    aa[k] = a2
+                    lo[k] = 0
+                    hi[k] = -1
+                    if a2 <= 0.0:
+                        continue
+                    c0, c1 = _chord(x0, math.sqrt(a2), inv, cols)
+                    lo[k] = c0
+                    hi[k] = c1
+                    if c1 < c0:
+                        continue
+                    nn = c1 - c0 + 1.0
+                    u0 = c0 * cell - x0
+                    total += (
+                        nn * a2
+                        - nn * u0 * u0
+                        - u0 * cell * nn * (nn - 1.0)
+                        - area * (nn - 1.0) * nn * (2.0 * nn - 1.0) / 6.0
+                    )
+            bc0 = max(math.ceil((x0 - lam) * inv), 0)
+            bc1 = min(math.floor((x0 + lam) * inv), cols - 1)
+            if total > 0.0:
+                scale = vol / (total * area)
+                X = x0 - c_lo * cell
+                for r in range(r0, r1 + 1):
+                    k = r - r0
+                    if hi[k] < lo[k]:
+                        continue
+                    _add_run(Dg, r - r_lo, lo[k] - c_lo, hi[k] - c_lo, scale * (aa[k] - X * X),
+                             2.0 * scale * X * cell, -scale * area)  # fmt: skip
+                applied[q] = vol
+                boxes[q, 0] = r0
+                boxes[q, 1] = r1
+                boxes[q, 2] = bc0
+                boxes[q, 3] = bc1
+                continue
+            fx = min(max(x0 * inv, 0.0), cols - 1.0)
+            fy = min(max(y0 * inv, 0.0), rows - 1.0)
+            c = min(int(fx), cols - 2)
+            r = min(int(fy), rows - 2)
+            u = fx - c
+            v = fy - r
+            got = 0.0
+            for j in range(4):
+                rr = r + j // 2
+                cc = c + j % 2
+                w = (u if j % 2 else 1.0 - u) * (v if j // 2 else 1.0 - v)
+                dz = vol * w / area
+                if dz > 0.0:
+                    _add_run(Dg, rr - r_lo, cc - c_lo, cc - c_lo, dz, 0.0, 0.0)
+                    got += dz
+            applied[q] = got * area
+            boxes[q, 0] = r
+            boxes[q, 1] = r + 1
+            boxes[q, 2] = c
+            boxes[q, 3] = c + 1
+    for r in prange(wr):
+        s0 = 0.0
+        s1 = 0.0
+        s2 = 0.0
+        for c in range(wc):
+            d0 = 0.0
+            d1 = 0.0
+            d2 = 0.0
+            for g in range(CHUNKS):
+                d0 += D[g, 0, r, c]
+                d1 += D[g, 1, r, c]
+                d2 += D[g, 2, r, c]
+            s0 += d0
+            s1 += d1
+            s2 += d2
+            h[r_lo + r, c_lo + c] += s0 + c * (s1 + c * s2)
+    nbr, nbc = bmax.shape
+    br0 = max(min((r_lo - 1) // BLOCK, nbr - 1), 0)
+    br1 = min(r_hi // BLOCK, nbr - 1)
+    bc0 = max(min((c_lo - 1) // BLOCK, nbc - 1), 0)
+    bc1 = min(c_hi // BLOCK, nbc - 1)
+    for br in range(br0, br1 + 1):  # small: a parallel region would cost more than it saves
+        for bc in range(bc0, bc1 + 1):
+            top = -np.inf
+            for r in range(br * BLOCK, min(br * BLOCK + BLOCK, rows - 1) + 1):
+                for c in range(bc * BLOCK, min(bc * BLOCK + BLOCK, cols - 1) + 1):
+                    top = max(top, h[r, c])
+            bmax[br, bc] = top
     return order
 
 

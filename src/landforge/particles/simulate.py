@@ -386,6 +386,11 @@ def simulate_particles(
     applied = np.empty(min(n, nb), np.float64)
     boxes = np.zeros((min(n, nb), 4), np.int64)
     groups = max(1, numba.get_num_threads())  # work split only: results do not depend on it
+    # a plain paraboloid deposit can run as quadratics per row (deposit_chunks), whose
+    # difference arrays may take as many nodes as a batch's kernels would write
+    chunked = not erode and mask is None and kernel_code == _k.PARABOLOID
+    kernel_nodes = math.pi * (float(prad.max()) / cs + 1.0) ** 2 if n else 1.0
+    chunk_budget = max(1 << 16, int(min(n, nb) * kernel_nodes))
     total = 0.0
     for b0 in range(0, n, nb):
         s = slice(b0, min(n, b0 + nb))
@@ -401,6 +406,18 @@ def simulate_particles(
                 pvol[s], kernel_code, tan_a, applied[:m], boxes[:m],
             )  # fmt: skip
         else:
+            order = np.empty(0, np.int64)
+            if chunked:  # quadratic runs per row when the batch lands in a small window
+                order = _k.deposit_chunks(
+                    h, bmax, cs, status[s], land_x[s], land_y[s], prad[s], pvol[s],
+                    applied[:m], boxes[:m], chunk_budget,
+                )  # fmt: skip
+            if order.size:  # it summed nothing and refreshed its blocks: add up, in order
+                total += float(np.sum(applied[:m]))
+                if progress is not None:
+                    progress(min(n, b0 + nb) / n)
+                continue
+        if not do_roll:
             order = _k.deposit_strips(
                 h, msk, mask is not None, ghard, ground_hardness is not None, cs, status[s],
                 land_x[s], land_y[s], speed2[s], pmass[s], prad[s], pvol[s], phard[s],
