@@ -138,6 +138,18 @@ def densify(
     >>> xy[:, 0].tolist(), z.tolist()
     ([0.0, 2.5, 5.0, 7.5, 10.0], [0.0, 1.25, 2.5, 3.75, 5.0])
     """
+    xy, z, _ = _densify(a, b, za, zb, spacing)
+    return xy, z
+
+
+def _densify(
+    a: NDArray[np.float64],
+    b: NDArray[np.float64],
+    za: NDArray[np.float64],
+    zb: NDArray[np.float64],
+    spacing: float,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]]:
+    """:func:`densify`, with the segment of every point."""
     a = np.asarray(a, dtype=np.float64).reshape(-1, 2)
     b = np.asarray(b, dtype=np.float64).reshape(-1, 2)
     length = np.hypot(*(b - a).T)
@@ -148,7 +160,7 @@ def densify(
     t = (np.arange(seg.size) - start[seg]) / k[seg]
     xy = a[seg] + (b - a)[seg] * t[:, None]
     z = np.asarray(za, np.float64)[seg] + (np.asarray(zb, np.float64) - za)[seg] * t
-    return xy, z
+    return xy, z, seg
 
 
 def _profile(
@@ -177,10 +189,8 @@ def _river_anchors(
     """Points on the river segments about ``spacing`` apart (one per cell of a lattice of
     that size), inland, with the river's elevation and its downstream gradient as the
     tangent plane (level across the river)."""
-    xy, z = densify(a, b, za, zb, spacing / 4.0)
+    xy, z, seg = _densify(a, b, za, zb, spacing / 4.0)
     length = np.hypot(*(b - a).T)
-    k = np.maximum(1, np.ceil(length / (spacing / 4.0)).astype(np.int64))
-    seg = np.repeat(np.arange(a.shape[0]), k + 1)
     cell = np.floor(xy / (0.8 * spacing)).astype(np.int64)
     key = cell[:, 0] * 2_000_003 + cell[:, 1]
     _, first = np.unique(key, return_index=True)
