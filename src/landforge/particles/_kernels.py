@@ -51,12 +51,7 @@ def _phis(s):
 def surface(h, inv, x, y):
     """Bilinear height at ``(x, y)`` metres (clamped to the workspace)."""
     rows, cols = h.shape
-    fx = min(max(x * inv, 0.0), cols - 1.0)
-    fy = min(max(y * inv, 0.0), rows - 1.0)
-    c = min(int(fx), cols - 2)
-    r = min(int(fy), rows - 2)
-    u = fx - c
-    v = fy - r
+    r, c, u, v = _bilinear_cell(x, y, inv, rows, cols)
     return (h[r, c] * (1.0 - u) + h[r, c + 1] * u) * (1.0 - v) + (
         h[r + 1, c] * (1.0 - u) + h[r + 1, c + 1] * u
     ) * v
@@ -713,26 +708,13 @@ def _chord(x0, w, inv, cols):
     return c0, c1
 
 
-@njit(cache=True, error_model="numpy")
-def splat_rows(h, mask, use_mask, cell, x0, y0, lam, kind, vol, sign, lo, hi, aa, out, ro, co):
-    """Add ``sign * vol`` m³ around ``(x0, y0)`` with the kernel of radius ``lam``.
-
-    Node ``(r, c)`` of the grid ``h`` (whose shape bounds the kernel; its values are not
-    read) is written at ``out[r - ro, c - co]``: ``out`` is ``h`` itself with offsets 0, or
-    a buffer over a window of it.
-
-    The weights over the in-grid nodes within ``lam`` are normalised to sum 1 (so the
-    part of a kernel outside the grid is redistributed over the rest); a kernel under
-    one cell, or covering no node, uses the bilinear weights of the 4 surrounding nodes.
-    Each node's share is multiplied by ``mask`` (if used). Each row is walked only over
-    its chord of the disk (the nodes outside weigh 0 for every kernel).
-
-    The chords are found once (``lo``, ``hi``, ``aa``: scratch of at least
-    ``2 lam / cell + 3`` entries) for both passes. The paraboloid's weight sum is exact
-    in closed form per row: ``sum_j (A - (u0 + j cell)^2) = n A - n u0^2
-    - u0 cell n (n - 1) - cell^2 (n - 1) n (2n - 1) / 6``. Returns ``(volume, r0, r1,
-    c0, c1)``, the node rectangle that may have changed."""
-    rows, cols = h.shape
+@njit(cache=True, error_model="numpy", inline="always")
+def _disk_rows(x0, y0, lam, kind, cell, rows, cols, lo, hi, aa):
+    """The rows ``r0..r1`` of the in-grid nodes within ``lam`` of ``(x0, y0)``: per row
+    ``k = r - r0`` its chord ``lo[k]..hi[k]`` (empty when ``hi < lo``) and ``aa[k] = lam² -
+    dy²``; and the sum of the kernel's weights over those nodes, in closed form per row for
+    the paraboloid, ``sum_j (A - (u0 + j cell)^2) = n A - n u0^2 - u0 cell n (n - 1) -
+    cell^2 (n - 1) n (2n - 1) / 6``, node by node otherwise (0 for a kernel under a cell)."""
     inv = 1.0 / cell
     area = cell * cell
     l2 = lam * lam
@@ -767,6 +749,42 @@ def splat_rows(h, mask, use_mask, cell, x0, y0, lam, kind, vol, sign, lo, hi, aa
                 for c in range(c0, c1 + 1):
                     dx = c * cell - x0
                     total += _weight(kind, dx * dx + dy * dy, lam)
+    return r0, r1, total
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _bilinear_cell(x0, y0, inv, rows, cols):
+    """``(r, c, u, v)``: the patch holding ``(x0, y0)`` (clamped into the grid) and the
+    point's fractions across it, for a kernel spread over the patch's 4 nodes."""
+    fx = min(max(x0 * inv, 0.0), cols - 1.0)
+    fy = min(max(y0 * inv, 0.0), rows - 1.0)
+    c = min(int(fx), cols - 2)
+    r = min(int(fy), rows - 2)
+    return r, c, fx - c, fy - r
+
+
+@njit(cache=True, error_model="numpy")
+def splat_rows(h, mask, use_mask, cell, x0, y0, lam, kind, vol, sign, lo, hi, aa, out, ro, co):
+    """Add ``sign * vol`` m³ around ``(x0, y0)`` with the kernel of radius ``lam``.
+
+    Node ``(r, c)`` of the grid ``h`` (whose shape bounds the kernel; its values are not
+    read) is written at ``out[r - ro, c - co]``: ``out`` is ``h`` itself with offsets 0, or
+    a buffer over a window of it.
+
+    The weights over the in-grid nodes within ``lam`` are normalised to sum 1 (so the
+    part of a kernel outside the grid is redistributed over the rest); a kernel under
+    one cell, or covering no node, uses the bilinear weights of the 4 surrounding nodes.
+    Each node's share is multiplied by ``mask`` (if used). Each row is walked only over
+    its chord of the disk (the nodes outside weigh 0 for every kernel).
+
+    The chords are found once (``lo``, ``hi``, ``aa``: scratch of at least
+    ``2 lam / cell + 3`` entries) for both passes by :func:`_disk_rows`, whose
+    paraboloid weight sum is exact in closed form per row. Returns ``(volume, r0, r1,
+    c0, c1)``, the node rectangle that may have changed."""
+    rows, cols = h.shape
+    inv = 1.0 / cell
+    area = cell * cell
+    r0, r1, total = _disk_rows(x0, y0, lam, kind, cell, rows, cols, lo, hi, aa)
     bc0 = max(math.ceil((x0 - lam) * inv), 0)
     bc1 = min(math.floor((x0 + lam) * inv), cols - 1)
     if total > 0.0:
@@ -795,12 +813,7 @@ def splat_rows(h, mask, use_mask, cell, x0, y0, lam, kind, vol, sign, lo, hi, aa
                 out[r - ro, c - co] += dz
                 applied += dz
         return sign * applied * area, r0, r1, bc0, bc1
-    fx = min(max(x0 * inv, 0.0), cols - 1.0)
-    fy = min(max(y0 * inv, 0.0), rows - 1.0)
-    c = min(int(fx), cols - 2)
-    r = min(int(fy), rows - 2)
-    u = fx - c
-    v = fy - r
+    r, c, u, v = _bilinear_cell(x0, y0, inv, rows, cols)
     applied = 0.0
     for j in range(4):
         rr = r + j // 2
@@ -1046,33 +1059,7 @@ def deposit_chunks(h, bmax, cell, status, land_x, land_y, radius, volume, applie
             x0 = land_x[i]
             y0 = land_y[i]
             lam = radius[i]
-            l2 = lam * lam
-            r0 = max(math.ceil((y0 - lam) * inv), 0)
-            r1 = min(math.floor((y0 + lam) * inv), rows - 1)
-            total = 0.0
-            if lam >= cell:
-                for r in range(r0, r1 + 1):
-                    k = r - r0
-                    dy = r * cell - y0
-                    a2 = l2 - dy * dy
-                    aa[k] = a2
-                    lo[k] = 0
-                    hi[k] = -1
-                    if a2 <= 0.0:
-                        continue
-                    c0, c1 = _chord(x0, math.sqrt(a2), inv, cols)
-                    lo[k] = c0
-                    hi[k] = c1
-                    if c1 < c0:
-                        continue
-                    nn = c1 - c0 + 1.0
-                    u0 = c0 * cell - x0
-                    total += (
-                        nn * a2
-                        - nn * u0 * u0
-                        - u0 * cell * nn * (nn - 1.0)
-                        - area * (nn - 1.0) * nn * (2.0 * nn - 1.0) / 6.0
-                    )
+            r0, r1, total = _disk_rows(x0, y0, lam, PARABOLOID, cell, rows, cols, lo, hi, aa)
             bc0 = max(math.ceil((x0 - lam) * inv), 0)
             bc1 = min(math.floor((x0 + lam) * inv), cols - 1)
             if total > 0.0:
@@ -1090,12 +1077,7 @@ def deposit_chunks(h, bmax, cell, status, land_x, land_y, radius, volume, applie
                 boxes[q, 2] = bc0
                 boxes[q, 3] = bc1
                 continue
-            fx = min(max(x0 * inv, 0.0), cols - 1.0)
-            fy = min(max(y0 * inv, 0.0), rows - 1.0)
-            c = min(int(fx), cols - 2)
-            r = min(int(fy), rows - 2)
-            u = fx - c
-            v = fy - r
+            r, c, u, v = _bilinear_cell(x0, y0, inv, rows, cols)
             got = 0.0
             for j in range(4):
                 rr = r + j // 2
