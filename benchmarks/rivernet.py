@@ -15,8 +15,9 @@ graph (1)
 cells (2)
     The Voronoi cells clipped to the contour, watersheds, flows, crests and ridges.
 tree (3)
-    Grading (Flint's law; the cells again with the new elevations), Rosgen types,
-    junctions and river paths, and the primitives and construction tree.
+    The ``rivernet.classify`` and ``rivernet.build`` steps less one cells pass: grading
+    (Flint's law; the cells again with the new elevations), Rosgen types, junctions and
+    river paths, and the primitives and construction tree.
 eval 1024² / 4096²
     ``evaluate_grid`` of the tree over the island's square with the river layers
     (paper's column 4 is the 1024² mesh); and the whole ``rivernet.evaluate`` stage at
@@ -43,13 +44,14 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(__file__))
 from _report import best, fmt, met, print_table
 from landforge.core import Context, RasterDomain, Terrain
-from landforge.rivernet.build import BuildParams, build_tree
 from landforge.rivernet.cells import segment
-from landforge.rivernet.grade import grade_network
 from landforge.rivernet.model import ATTR
-from landforge.rivernet.paths import build_paths
-from landforge.rivernet.rosgen import classify
-from landforge.rivernet.stages import RiverNetEvaluate, RiverNetGrow, cell_relief
+from landforge.rivernet.stages import (
+    RiverNetBuild,
+    RiverNetClassify,
+    RiverNetEvaluate,
+    RiverNetGrow,
+)
 from landforge.rivernet.tree import evaluate_grid, primitive_counts, save_tree
 
 TARGET_BUILD_S = 3.0
@@ -78,24 +80,22 @@ def main() -> None:
 
     t_graph, t1 = best(lambda: grow.apply(terrain, Context.for_step(args.seed, "grow")), repeat)
     model = t1.attrs[ATTR]
-    net, contour, slope = model.network, model.contour, model.river_slope
+    net, contour = model.network, model.contour
     lam = 0.1  # rivernet.classify's default terrain slope
 
-    t_cells, seg0 = best(lambda: segment(net, contour.vertices, terrain_slope=lam), repeat)
+    t_cells, _ = best(lambda: segment(net, contour.vertices, terrain_slope=lam), repeat)
 
     def tree_step() -> Any:
-        g = grade_network(net, seg0.upstream_area, slope.sample, theta=0.45, kappa=0.2,
-                          radius=6000.0)  # fmt: skip
-        seg = segment(g, contour.vertices, terrain_slope=lam)
-        cls = classify(g, seg.flow, seg.coast_distance, seg.mouth_distance,
-                       relief=cell_relief(g, seg))  # fmt: skip
-        paths = build_paths(g, cls, seg.flow, np.random.default_rng(args.seed))
-        tree = build_tree(g, seg, paths, contour, np.random.default_rng(args.seed),
-                          params=BuildParams(), seed=args.seed)  # fmt: skip
-        return g, seg, paths, tree
+        # the recipe's own steps: classify grades the elevations and computes the cells
+        # again with them (the first pass is the cells column), then types and paths
+        t2 = RiverNetClassify().apply(t1, Context.for_step(args.seed, "classify"))
+        return RiverNetBuild().apply(t2, Context.for_step(args.seed, "build"))
 
-    t_tree, (graded, seg, paths, tree) = best(tree_step, repeat)
+    t_steps, t3 = best(tree_step, repeat)
+    t_tree = t_steps - t_cells
     build_total = t_graph + t_cells + t_tree
+    done = t3.attrs[ATTR]
+    graded, tree = done.network, done.tree
 
     evals = []
     for n in (1024,) if args.quick else (1024, 4096):
@@ -107,10 +107,7 @@ def main() -> None:
             repeat if n == 1024 else 1,
         )
         evals.append((n, c, t_eval))
-    t_full = t1.with_attrs(
-        **{ATTR: model.evolve(network=graded, segmentation=seg, paths=paths, tree=tree)}
-    )
-    t_stage, _ = best(lambda: RiverNetEvaluate().apply(t_full, Context.for_step(1, "e")), repeat)
+    t_stage, _ = best(lambda: RiverNetEvaluate().apply(t3, Context.for_step(1, "e")), repeat)
 
     with tempfile.TemporaryDirectory() as tmp:
         path = save_tree(tree, Path(tmp) / "island.lftree")
